@@ -1,5 +1,6 @@
 //! Engineering checks end to end, and the first-passage estimate (Rice rate
-//! with Vanmarcke's correction, from the EPSD's spectral moments) against
+//! with Vanmarcke's correction, from the rate moments of `ȯ(ω,t)`) and the
+//! derivative's σ `sd_rate` against
 //! the Monte Carlo engine on the paper model (CI-sized: 1 s, 150
 //! frequencies, 400 samples, fixed seed). Limits are chosen where the
 //! probability is neither ≈ 0 nor ≈ 1.
@@ -84,8 +85,8 @@ fn first_passage_estimate_agrees_with_monte_carlo() {
         // Every limit here is below μ + 3σ: the 3σ rule fails them.
         assert!(!row.passed && row.worst > 0.0);
     }
-    // Deck and car-body acceleration: inside the MC 99 % interval.
-    for row in &r[..2] {
+    // Every estimate inside the Monte Carlo 99 % interval of its fraction.
+    for row in &r {
         assert!(
             row.lo <= row.p && row.p <= row.hi,
             "{}: spectral {} outside MC [{}, {}]",
@@ -95,16 +96,7 @@ fn first_passage_estimate_agrees_with_monte_carlo() {
             row.hi
         );
     }
-    // Wheel unloading: the contact force's EPSD piles up at the band's
-    // top, its q is small and Vanmarcke's clumping correction takes off too
-    // much — the estimate is low. Its accuracy claim (README): the hazard
-    // −ln(1 − P) within a factor of 2 of Monte Carlo's.
-    let u = &r[2];
-    let ratio = (1.0 - u.p).ln() / (1.0 - u.mc).ln();
-    assert!(
-        (0.5..=2.0).contains(&ratio),
-        "unloading hazard ratio {ratio}"
-    );
+    rate_moments_agree_with_monte_carlo(&out.join("checks-small/base"));
     assert!(printed.contains("checks checks-small/base:") && printed.contains("FAIL"));
 
     // The manifest carries the same rows.
@@ -123,6 +115,38 @@ fn first_passage_estimate_agrees_with_monte_carlo() {
         .collect();
     for f in ["checks.parquet", "mc_peaks.parquet", "mc_paths.parquet"] {
         assert!(files.contains(&format!("base/{f}").as_str()), "{files:?}");
+    }
+}
+
+/// `sd_rate`, the σ of each output's time derivative from `ȯ(ω,t)`, against
+/// the σ of the samples' derivatives (same stencils): the median ratio over
+/// the window within 8 %, 95 % of the times within 15 % (400 samples: one
+/// sample σ is good to ±3.5 % (1σ); slow outputs have few independent
+/// values in the window).
+fn rate_moments_agree_with_monte_carlo(case: &Path) {
+    let m = parquet::read(&case.join("moments.parquet")).unwrap();
+    let c = parquet::read(&case.join("mc.parquet")).unwrap();
+    assert_eq!(m.strings["output"], c.strings["output"]);
+    let names = &m.strings["output"];
+    let mut outputs: Vec<&String> = names.iter().collect();
+    outputs.dedup();
+    for name in outputs {
+        let mut ratios: Vec<f64> = (0..names.len())
+            .filter(|&i| &names[i] == name && m.floats["t"][i] > 0.05)
+            .filter(|&i| m.floats["sd_rate"][i] > 0.0)
+            .map(|i| c.floats["sd_rate"][i] / m.floats["sd_rate"][i])
+            .collect();
+        assert!(ratios.len() > 100, "{name}");
+        ratios.sort_by(f64::total_cmp);
+        let median = ratios[ratios.len() / 2];
+        let mut dev: Vec<f64> = ratios.iter().map(|x| (x - 1.0).abs()).collect();
+        dev.sort_by(f64::total_cmp);
+        let p95 = dev[dev.len() * 95 / 100];
+        eprintln!(
+            "{name}: sd_rate MC/spectral median {median:.4}, 95th percentile |ratio − 1| {p95:.4}"
+        );
+        assert!((median - 1.0).abs() < 0.08, "{name}: median ratio {median}");
+        assert!(p95 < 0.15, "{name}: 95th percentile deviation {p95}");
     }
 }
 

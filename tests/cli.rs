@@ -137,7 +137,10 @@ fn run_writes_the_contract_files_with_the_library_values() {
                 "mean",
                 "sd",
                 "lower",
-                "upper"
+                "upper",
+                "sd_rate",
+                "corr_rate",
+                "bandwidth"
             ]
         );
         assert!(dict_strings(&m, "case").iter().all(|c| c == &case.id));

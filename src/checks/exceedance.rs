@@ -2,35 +2,14 @@
 //! evolutionary spectrum: Rice's crossing rate of a (moving) level with
 //! Vanmarcke's clumping correction, accumulated as a Poisson hazard.
 //!
-//! Units: the EPSD is one-sided per Hz; spectral moments are taken in
-//! circular frequency, `λ_i(t) = ∫ ω^i S(f,t) df` with `ω = 2πf` (rad/s), so
-//! `λ0 = σ²` and `λ2 = σ_ẏ²` (the velocity variance of a locally stationary
-//! process). Crossing rates are in crossings per second.
+//! The inputs per output time — σ, the derivative's σ, the correlation of
+//! the process with its derivative and Vanmarcke's `q` — are those of the
+//! non-stationary process itself ([`crate::stats::rate`]: from `ȯ(ω,t)`, not
+//! from the local EPSD alone, which misses what the moving modulation and the
+//! bridge's free vibration add to the derivative). Crossing rates are in
+//! crossings per second.
 
 use std::f64::consts::PI;
-
-/// `[λ0, λ1, λ2]` of a one-sided per-Hz spectrum sampled at `f_hz`, by the
-/// trapezoid rule (the grid of the σ² integral), `ω = 2πf`.
-pub fn spectral_moments(f_hz: &[f64], s: &[f64]) -> [f64; 3] {
-    let mut m = [0.0; 3];
-    for k in 1..f_hz.len() {
-        let df = f_hz[k] - f_hz[k - 1];
-        for (i, mi) in m.iter_mut().enumerate() {
-            let g = |j: usize| (2.0 * PI * f_hz[j]).powi(i as i32) * s[j];
-            *mi += 0.5 * df * (g(k - 1) + g(k));
-        }
-    }
-    m
-}
-
-/// Vanmarcke's bandwidth parameter `q = sqrt(1 − λ1²/(λ0 λ2))` (0 for a
-/// narrow band, 1 for white noise).
-pub fn bandwidth(m: [f64; 3]) -> f64 {
-    if m[0] <= 0.0 || m[2] <= 0.0 {
-        return 1.0;
-    }
-    (1.0 - m[1] * m[1] / (m[0] * m[2])).clamp(0.0, 1.0).sqrt()
-}
 
 fn phi(x: f64) -> f64 {
     (-0.5 * x * x).exp() / (2.0 * PI).sqrt()
@@ -42,33 +21,50 @@ fn big_phi(x: f64) -> f64 {
 
 /// Rice's mean rate of up-crossings of a moving level `b(t)` by a zero-mean
 /// Gaussian `Y` with standard deviation `sigma`, derivative standard
-/// deviation `sigma_v`, `Y` and `Ẏ` independent (Rice 1944; the moving-level
-/// form `ν = p_Y(b)·E[(Ẏ − ḃ)⁺]`):
-/// `ν = φ(b/σ)/σ · [σ_v φ(ḃ/σ_v) − ḃ (1 − Φ(ḃ/σ_v))]`.
-/// For `ḃ = 0` it is `(1/2π)(σ_v/σ) exp(−b²/2σ²)`.
-pub fn crossing_rate(b: f64, b_dot: f64, sigma: f64, sigma_v: f64) -> f64 {
+/// deviation `sigma_v` and correlation `rho` between `Y` and `Ẏ` (Rice
+/// 1944; the moving-level form `ν = p_Y(b)·E[(Ẏ − ḃ)⁺ | Y = b]`). Given
+/// `Y = b`, `Ẏ` is normal with mean `ρ σ_v b/σ` and standard deviation
+/// `s = σ_v sqrt(1 − ρ²)`, so with `m = ρ σ_v b/σ − ḃ`:
+/// `ν = φ(b/σ)/σ · [s φ(m/s) + m Φ(m/s)]`.
+/// For `ρ = 0`, `ḃ = 0` it is `(1/2π)(σ_v/σ) exp(−b²/2σ²)`. A growing
+/// variance (`ρ > 0`) raises the rate at a level above the mean.
+pub fn crossing_rate(b: f64, b_dot: f64, sigma: f64, sigma_v: f64, rho: f64) -> f64 {
     if sigma <= 0.0 {
         return 0.0;
     }
-    let excess = if sigma_v > 0.0 {
-        let z = b_dot / sigma_v;
-        sigma_v * phi(z) - b_dot * (1.0 - big_phi(z))
+    let rho = rho.clamp(-1.0, 1.0);
+    let m = rho * sigma_v * b / sigma - b_dot;
+    let s = sigma_v * (1.0 - rho * rho).sqrt();
+    let excess = if s > 0.0 {
+        s * phi(m / s) + m * big_phi(m / s)
     } else {
-        (-b_dot).max(0.0)
+        m.max(0.0)
     };
     phi(b / sigma) / sigma * excess
 }
 
 /// Vanmarcke's (1975) correction of the Poisson crossing rate for the
-/// clumping of crossings of a narrow-band process, with his empirical
-/// `q^1.2`: `(1 − exp(−sqrt(π/2)·q^1.2·r)) / (1 − exp(−r²/2))`, `r = b/σ`.
-/// Capped at 1: at low levels the ratio exceeds 1, where it no longer
-/// describes clumping.
-pub fn vanmarcke_factor(r: f64, q: f64) -> f64 {
+/// clumping of crossings of a narrow-band process:
+/// `(1 − exp(−c·q·r)) / (1 − exp(−r²/2))`, `r = b/σ`. `c·q·r` is the share
+/// of crossings that start a new envelope excursion (the envelope's
+/// up-crossing rate over the process's): `c = sqrt(2π)` for a single
+/// barrier ("B-type") and `c = sqrt(π/2)` for each of a symmetric pair
+/// ("D-type"), whose barriers are crossed in the same excursions. `q`
+/// unmodified, not Vanmarcke's empirical `q^1.2`: on the paper case the
+/// latter under-estimates the deck's probability against Monte Carlo (0.109
+/// against 0.133 at 3 m/s²), the former errs on the safe side (0.182); see
+/// the README. Capped at 1: at low levels the ratio exceeds 1, where it no
+/// longer describes clumping.
+pub fn vanmarcke_factor(r: f64, q: f64, pair: bool) -> f64 {
     if r <= 0.0 {
         return 1.0;
     }
-    let num = 1.0 - (-(PI / 2.0).sqrt() * q.powf(1.2) * r).exp();
+    let c = if pair {
+        (PI / 2.0).sqrt()
+    } else {
+        (2.0 * PI).sqrt()
+    };
+    let num = 1.0 - (-c * q * r).exp();
     let den = 1.0 - (-0.5 * r * r).exp();
     if den <= 0.0 {
         1.0
@@ -77,12 +73,14 @@ pub fn vanmarcke_factor(r: f64, q: f64) -> f64 {
     }
 }
 
-/// The response at one time: mean, σ, σ of the derivative, bandwidth `q`.
+/// The response at one time: mean, σ, σ of the derivative, the correlation
+/// of the random part with its derivative, bandwidth `q`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
     pub mean: f64,
     pub sigma: f64,
     pub sigma_v: f64,
+    pub rho: f64,
     pub q: f64,
 }
 
@@ -118,6 +116,8 @@ pub fn first_passage_probability(t: &[f64], states: &[State], barriers: &[Barrie
     if (0..n).any(|k| barriers.iter().any(|b| dist(k, b) <= 0.0)) {
         return 1.0;
     }
+    // An upper and a lower barrier together: the D-type clumping of a pair.
+    let pair = barriers.iter().any(|b| b.upper) && barriers.iter().any(|b| !b.upper);
     let hazard = |k: usize| -> f64 {
         let s = states[k];
         let (lo, hi) = (k.saturating_sub(1), (k + 1).min(n - 1));
@@ -130,8 +130,10 @@ pub fn first_passage_probability(t: &[f64], states: &[State], barriers: &[Barrie
                 } else {
                     0.0
                 };
-                crossing_rate(d, d_dot, s.sigma, s.sigma_v)
-                    * vanmarcke_factor(d / s.sigma.max(f64::MIN_POSITIVE), s.q)
+                // The random part of the distance to a lower barrier is −Y,
+                // whose correlation with its derivative is that of Y.
+                crossing_rate(d, d_dot, s.sigma, s.sigma_v, s.rho)
+                    * vanmarcke_factor(d / s.sigma.max(f64::MIN_POSITIVE), s.q, pair)
             })
             .sum()
     };
@@ -159,33 +161,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn moments_of_a_band_limited_white_spectrum_are_closed_form() {
-        // S = 1 on [f1, f2]: λ_i = (2π)^i (f2^{i+1} − f1^{i+1})/(i+1).
-        let (f1, f2) = (2.0, 10.0);
-        let f: Vec<f64> = (0..=8000)
-            .map(|k| f1 + (f2 - f1) * k as f64 / 8000.0)
-            .collect();
-        let s = vec![1.0; f.len()];
-        let m = spectral_moments(&f, &s);
-        for (i, mi) in m.iter().enumerate() {
-            let p = (i + 1) as f64;
-            let exact = (2.0 * PI).powi(i as i32) * (f2.powf(p) - f1.powf(p)) / p;
-            assert!((mi / exact - 1.0).abs() < 1e-6, "λ{i}: {mi} vs {exact}");
-        }
-        // A very narrow band has q → 0.
-        let f: Vec<f64> = (0..=100).map(|k| 5.0 + 1e-3 * k as f64 / 100.0).collect();
-        let q = bandwidth(spectral_moments(&f, &vec![1.0; f.len()]));
-        assert!(q < 1e-3, "{q}");
-    }
-
-    #[test]
     fn rice_rate_reduces_to_the_stationary_formula_for_a_fixed_level() {
         let (s, sv, b) = (2.0, 30.0, 5.0);
         let rice = sv / s / (2.0 * PI) * (-b * b / (2.0 * s * s)).exp();
-        assert!((crossing_rate(b, 0.0, s, sv) / rice - 1.0).abs() < 1e-12);
+        assert!((crossing_rate(b, 0.0, s, sv, 0.0) / rice - 1.0).abs() < 1e-12);
         // A level moving down towards the process is crossed more often.
-        assert!(crossing_rate(b, -10.0, s, sv) > rice);
-        assert!(crossing_rate(b, 10.0, s, sv) < rice);
+        assert!(crossing_rate(b, -10.0, s, sv, 0.0) > rice);
+        assert!(crossing_rate(b, 10.0, s, sv, 0.0) < rice);
         // Moving-level rate against numerical integration of p(b)·E[(ẏ − ḃ)⁺].
         let bd = 12.0;
         let n = 200_000;
@@ -197,16 +179,48 @@ mod tests {
             e += (v - bd).max(0.0) * phi(v / sv) / sv * dz;
         }
         let num = phi(b / s) / s * e;
-        assert!((crossing_rate(b, bd, s, sv) / num - 1.0).abs() < 1e-6);
+        assert!((crossing_rate(b, bd, s, sv, 0.0) / num - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn correlated_rice_rate_against_the_conditional_expectation() {
+        // ν = p(b)·E[(Ẏ − ḃ)⁺ | Y = b] by quadrature over the conditional normal.
+        let (s, sv, b, bd, rho) = (2.0, 30.0, 5.0, 4.0, 0.6);
+        let mean = rho * sv * b / s;
+        let sd = sv * (1.0f64 - rho * rho).sqrt();
+        let n = 200_000;
+        let (lo, hi) = (mean - 12.0 * sd, mean + 12.0 * sd);
+        let dz = (hi - lo) / n as f64;
+        let e: f64 = (0..n)
+            .map(|k| {
+                let v = lo + (k as f64 + 0.5) * dz;
+                (v - bd).max(0.0) * phi((v - mean) / sd) / sd * dz
+            })
+            .sum();
+        let num = phi(b / s) / s * e;
+        assert!((crossing_rate(b, bd, s, sv, rho) / num - 1.0).abs() < 1e-6);
+        // ρ = 0 is the uncorrelated rate; a perfectly correlated process
+        // (σ growing, no oscillation) crosses when its conditional slope beats ḃ.
+        let r0 = crossing_rate(b, bd, s, sv, 0.0);
+        assert!(crossing_rate(b, bd, s, sv, 0.3) > r0);
+        let full = crossing_rate(b, bd, s, sv, 1.0);
+        assert!((full - phi(b / s) / s * (sv * b / s - bd)).abs() < 1e-12 * full);
     }
 
     #[test]
     fn vanmarcke_factor_limits() {
         // Broadband, high level: no clumping correction.
-        assert!((vanmarcke_factor(6.0, 1.0) - 1.0).abs() < 1e-3);
+        assert!((vanmarcke_factor(6.0, 1.0, true) - 1.0).abs() < 1e-3);
         // Narrow band: strong reduction.
-        assert!(vanmarcke_factor(3.0, 0.1) < 0.3);
-        assert_eq!(vanmarcke_factor(-1.0, 0.5), 1.0);
+        assert!(vanmarcke_factor(3.0, 0.1, true) < 0.4);
+        assert_eq!(vanmarcke_factor(-1.0, 0.5, true), 1.0);
+        // Narrow band, high level: the share of crossings that start an
+        // envelope excursion, ν_envelope/ν = sqrt(2π)·q·r per barrier,
+        // half of that for each of a pair (Cramér & Leadbetter's envelope).
+        let (r, q) = (5.0, 1e-3);
+        let single = (2.0 * PI).sqrt() * q * r;
+        assert!((vanmarcke_factor(r, q, false) / single - 1.0).abs() < 1e-2);
+        assert!((vanmarcke_factor(r, q, true) / (0.5 * single) - 1.0).abs() < 1e-2);
     }
 
     #[test]
@@ -219,6 +233,7 @@ mod tests {
                 mean: 0.0,
                 sigma: s,
                 sigma_v: sv,
+                rho: 0.0,
                 q: 1.0
             };
             t.len()
@@ -234,7 +249,7 @@ mod tests {
             },
         ];
         let p = first_passage_probability(&t, &st, &bars);
-        let nu = sv / s / (2.0 * PI) * (-lim * lim / 2.0).exp() * vanmarcke_factor(lim, 1.0);
+        let nu = sv / s / (2.0 * PI) * (-lim * lim / 2.0).exp() * vanmarcke_factor(lim, 1.0, true);
         let p0 = 2.0 * (1.0 - big_phi(lim));
         let expect = 1.0 - (1.0 - p0) * (-2.0 * nu * t_end).exp();
         assert!((p / expect - 1.0).abs() < 1e-9, "{p} vs {expect}");

@@ -21,7 +21,7 @@ use crate::store::parquet::{self, Column, ReadTable, Table};
 use crate::study::StudyDoc;
 use crate::study::format::Checks;
 use crate::study::validate::{CheckedKind, checked_outputs};
-use exceedance::{Barrier, State, first_passage_probability, spectral_moments};
+use exceedance::{Barrier, State, first_passage_probability};
 
 /// Confidence of the Monte Carlo interval of the exceedance probability.
 pub const MC_CONFIDENCE: f64 = 0.99;
@@ -138,52 +138,6 @@ fn col<'a>(t: &'a ReadTable, name: &str, path: &Path) -> Result<&'a [f64]> {
         })
 }
 
-/// Spectral moments `[λ0, λ1, λ2]` (rad/s) of `output` at the EPSD times.
-fn moments_in_time(
-    epsd: &ReadTable,
-    output: &str,
-    path: &Path,
-) -> Result<(Vec<f64>, Vec<[f64; 3]>)> {
-    let rows = rows_of(epsd, output);
-    let (t, f, s) = (
-        col(epsd, "t", path)?,
-        col(epsd, "f_hz", path)?,
-        col(epsd, "epsd", path)?,
-    );
-    let mut times = Vec::new();
-    let mut moments = Vec::new();
-    let mut start = 0;
-    while start < rows.len() {
-        let t0 = t[rows[start]];
-        let mut end = start;
-        while end < rows.len() && t[rows[end]] == t0 {
-            end += 1;
-        }
-        let idx = &rows[start..end];
-        let fs: Vec<f64> = idx.iter().map(|&i| f[i]).collect();
-        let ss: Vec<f64> = idx.iter().map(|&i| s[i]).collect();
-        times.push(t0);
-        moments.push(spectral_moments(&fs, &ss));
-        start = end;
-    }
-    Ok((times, moments))
-}
-
-fn interpolate(times: &[f64], values: &[[f64; 3]], t: f64) -> [f64; 3] {
-    match times.iter().position(|&x| x >= t) {
-        None => *values.last().unwrap_or(&[0.0; 3]),
-        Some(0) => values[0],
-        Some(k) => {
-            let w = (t - times[k - 1]) / (times[k] - times[k - 1]);
-            let mut m = [0.0; 3];
-            for (i, mi) in m.iter_mut().enumerate() {
-                *mi = (1.0 - w) * values[k - 1][i] + w * values[k][i];
-            }
-            m
-        }
-    }
-}
-
 /// Wilson score interval of a binomial proportion.
 pub fn wilson_interval(hits: usize, n: usize, confidence: f64) -> (f64, f64) {
     let z = Normal::standard().inverse_cdf(0.5 + 0.5 * confidence);
@@ -194,7 +148,7 @@ pub fn wilson_interval(hits: usize, n: usize, confidence: f64) -> (f64, f64) {
 }
 
 /// Evaluates the study's checks on the result files in `case_dir`
-/// (`moments.parquet`, `epsd.parquet`, `mc_peaks.parquet` when present).
+/// (`moments.parquet`, `mc_peaks.parquet` when present).
 /// `static_loads[i]` is the static load of wheelset `i + 1`, N.
 pub fn evaluate_case(
     doc: &StudyDoc,
@@ -206,9 +160,7 @@ pub fn evaluate_case(
         return Ok(Vec::new());
     }
     let mp = case_dir.join("moments.parquet");
-    let ep = case_dir.join("epsd.parquet");
     let moments = parquet::read(&mp)?;
-    let epsd = parquet::read(&ep)?;
     let peaks_path = case_dir.join("mc_peaks.parquet");
     let peaks = if peaks_path.is_file() {
         Some(parquet::read(&peaks_path)?)
@@ -221,19 +173,16 @@ pub fn evaluate_case(
         for o in outputs {
             let name = &doc.outputs[o].name;
             let rows = rows_of(&moments, name);
-            let t: Vec<f64> = rows
-                .iter()
-                .map(|&i| col(&moments, "t", &mp).map(|c| c[i]))
-                .collect::<Result<_>>()?;
-            let mean: Vec<f64> = rows
-                .iter()
-                .map(|&i| col(&moments, "mean", &mp).map(|c| c[i]))
-                .collect::<Result<_>>()?;
-            let sd: Vec<f64> = rows
-                .iter()
-                .map(|&i| col(&moments, "sd", &mp).map(|c| c[i]))
-                .collect::<Result<_>>()?;
-            let (te, lam) = moments_in_time(&epsd, name, &ep)?;
+            let column = |c: &str| -> Result<Vec<f64>> {
+                let values = col(&moments, c, &mp)?;
+                Ok(rows.iter().map(|&i| values[i]).collect())
+            };
+            let (t, mean, sd) = (column("t")?, column("mean")?, column("sd")?);
+            let (sd_rate, rho, q) = (
+                column("sd_rate")?,
+                column("corr_rate")?,
+                column("bandwidth")?,
+            );
             // Unloading works on the force: F < P(1 − limit) ⇔ ΔF/P > limit.
             let (p_static, barriers) = match kind {
                 Kind::WheelUnloading => {
@@ -269,14 +218,12 @@ pub fn evaluate_case(
                 .map(|k| (k, value(k)))
                 .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
             let states: Vec<State> = (0..t.len())
-                .map(|k| {
-                    let m = interpolate(&te, &lam, t[k]);
-                    State {
-                        mean: mean[k],
-                        sigma: sd[k],
-                        sigma_v: m[2].max(0.0).sqrt(),
-                        q: exceedance::bandwidth(m),
-                    }
+                .map(|k| State {
+                    mean: mean[k],
+                    sigma: sd[k],
+                    sigma_v: sd_rate[k],
+                    rho: rho[k],
+                    q: q[k],
                 })
                 .collect();
             let p_exceed = first_passage_probability(&t, &states, &barriers);

@@ -18,7 +18,7 @@ use crate::store::sha256_hex;
 use crate::study::{Case, LoadedStudy, StudyDoc};
 
 /// Bumped whenever the meaning of a key's parts or of a stored result changes.
-pub const KEY_FORMAT: u32 = 2;
+pub const KEY_FORMAT: u32 = 3;
 
 /// Samples per Monte Carlo batch.
 pub const MC_BATCH: u64 = 64;

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::plan::JobKind;
 use crate::solve::monte_carlo::simulate;
 use crate::solve::{FrfChunk, Method, solve_chunk, solve_mean};
-use crate::stats::{epsd, variance_share};
+use crate::stats::{Stencils, epsd, rate_shares, variance_share};
 use crate::store::Blob;
 use std::ops::Range;
 
@@ -50,8 +50,15 @@ pub fn run_job(kind: &JobKind, r: &ResolvedCase, case_id: &str) -> Result<Blob> 
                 .iter()
                 .map(|&f| unit.temporal_per_hz(f, r.system.speed))
                 .collect();
-            let var = variance_share(&chunk, &psd, &r.freqs.weights[range.clone()]);
+            let weights = &r.freqs.weights[range.clone()];
+            let var = variance_share(&chunk, &psd, weights);
             blob.push("variance", vec![obs.len(), times], var);
+            let crossings = r.system.crossing_times(r.schedule.grid.end());
+            let stencils = Stencils::new(&r.schedule.grid, &crossings);
+            let rate = rate_shares(&chunk, &psd, weights, &stencils);
+            blob.push("rate_lambda2", vec![obs.len(), times], rate.lambda2);
+            blob.push("rate_cross", vec![obs.len(), times], rate.cross);
+            blob.push("rate_lambda1", vec![obs.len(), times], rate.lambda1);
             let te = r.epsd_times();
             let l = freqs.len();
             blob.push(
@@ -92,7 +99,8 @@ fn check_finite(chunk: &FrfChunk, r: &ResolvedCase, case_id: &str) -> Result<()>
 
 /// Runs a batch of Monte Carlo samples and reduces it to its ensemble
 /// statistics: count, mean and sum of squared deviations per output and
-/// time (combined across batches exactly, by Chan's formula), the number of
+/// time, the same of the time derivative (combined across batches exactly,
+/// by Chan's formula), the number of
 /// samples outside the spectral bounds `[lower, upper]` at each time and at
 /// any time, each sample's largest and smallest value per output, and the
 /// first `keep_paths` sample histories.
@@ -121,6 +129,15 @@ pub fn run_mc_job(
     let (times, n) = (h.times, h.samples);
     let mut mean = vec![0.0; obs.len() * times];
     let mut m2 = vec![0.0; obs.len() * times];
+    // Each sample's time derivative by the stencils of the spectral rate
+    // moments (stats::rate), for an independent check of `sd_rate`.
+    let stencils = Stencils::new(
+        &r.schedule.grid,
+        &r.system.crossing_times(r.schedule.grid.end()),
+    );
+    let mut rate_mean = vec![0.0; obs.len() * times];
+    let mut rate_m2 = vec![0.0; obs.len() * times];
+    let mut rate = vec![0.0; n];
     let mut outside = vec![0.0; obs.len() * times];
     let mut ever = vec![0.0; obs.len()];
     let keep = keep_paths.min(n);
@@ -155,6 +172,16 @@ pub fn run_mc_job(
             for (p, &x) in vals[..keep].iter().enumerate() {
                 paths[(o * times + k) * keep + p] = x;
             }
+            let (first, weights) = &stencils.at[k];
+            rate.fill(0.0);
+            for (p, &c) in weights.iter().enumerate() {
+                for (d, &x) in rate.iter_mut().zip(h.at(o, first + p)) {
+                    *d += c * x;
+                }
+            }
+            let m = rate.iter().sum::<f64>() / n as f64;
+            rate_mean[i] = m;
+            rate_m2[i] = rate.iter().map(|x| (x - m) * (x - m)).sum();
         }
         ever[o] = out_ever.iter().filter(|&&b| b).count() as f64;
     }
@@ -162,6 +189,8 @@ pub fn run_mc_job(
     blob.push("count", vec![1], vec![n as f64]);
     blob.push("mean", vec![obs.len(), times], mean);
     blob.push("m2", vec![obs.len(), times], m2);
+    blob.push("rate_mean", vec![obs.len(), times], rate_mean);
+    blob.push("rate_m2", vec![obs.len(), times], rate_m2);
     blob.push("outside", vec![obs.len(), times], outside);
     blob.push("ever_outside", vec![obs.len()], ever);
     blob.push("paths", vec![obs.len(), times, keep], paths);

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::plan::{CasePlan, Job};
 use crate::solve::{Method, PerturbationFigures};
-use crate::stats::{ConvergenceBand, bounds, convergence_bands};
+use crate::stats::{ConvergenceBand, bounds, convergence_bands, rate_statistics};
 use crate::store::checkpoint::ReadOnly;
 use crate::store::parquet::{Column, Table, sweep_column};
 use crate::store::{Blob, Staging, sha256_hex};
@@ -63,6 +63,8 @@ pub fn reduce_case(
     let te = r.epsd_times();
     let nf = r.freqs.len();
     let mut variance = vec![0.0; n_out * times];
+    // λ2, E[XẊ], λ1 of the derivative (stats::rate), summed like σ².
+    let mut rate = [(); 3].map(|_| vec![0.0; n_out * times]);
     let mut epsd = vec![0.0; n_out * te.len() * nf];
     let mut figures = Vec::new();
     for &ji in &cp.frf {
@@ -73,6 +75,14 @@ pub fn reduce_case(
         let blob = reader.load(&job.key)?;
         for (v, s) in variance.iter_mut().zip(array(&blob, "variance", &job.key)?) {
             *v += s;
+        }
+        for (sum, name) in rate
+            .iter_mut()
+            .zip(["rate_lambda2", "rate_cross", "rate_lambda1"])
+        {
+            for (v, s) in sum.iter_mut().zip(array(&blob, name, &job.key)?) {
+                *v += s;
+            }
         }
         let e = array(&blob, "epsd", &job.key)?;
         let l = range.len();
@@ -95,6 +105,18 @@ pub fn reduce_case(
         }
     }
     let sd: Vec<f64> = variance.iter().map(|v| (amplitude * v).sqrt()).collect();
+    let [l2, cross, l1] = &rate;
+    let (sd_rate, (corr_rate, bandwidth)): (Vec<f64>, (Vec<f64>, Vec<f64>)) = (0..n_out * times)
+        .map(|i| {
+            let (s, rho, q) = rate_statistics(
+                amplitude * variance[i],
+                amplitude * l2[i],
+                amplitude * cross[i],
+                amplitude * l1[i],
+            );
+            (s, (rho, q))
+        })
+        .unzip();
     let (lower, upper) = bounds(&mean, &sd, r.bounds_sigma);
     let (lower_keep, upper_keep) = if cp.mc.is_empty() {
         (Vec::new(), Vec::new())
@@ -158,6 +180,9 @@ pub fn reduce_case(
         ("sd".to_string(), Column::Float64(sd)),
         ("lower".to_string(), Column::Float64(lower)),
         ("upper".to_string(), Column::Float64(upper)),
+        ("sd_rate".to_string(), Column::Float64(sd_rate)),
+        ("corr_rate".to_string(), Column::Float64(corr_rate)),
+        ("bandwidth".to_string(), Column::Float64(bandwidth)),
     ]);
 
     let mut epsd_table = Table {
@@ -229,10 +254,23 @@ pub struct Bounds {
     pub upper: Vec<f64>,
 }
 
+/// Adds a batch of `nb` samples (means `mb`, squared deviations `m2b`) to
+/// running statistics of `count` samples, exactly (Chan, Golub & LeVeque's
+/// pairwise update).
+fn combine(mean: &mut [f64], m2: &mut [f64], count: f64, mb: &[f64], m2b: &[f64], nb: f64) {
+    let total = count + nb;
+    for i in 0..mean.len() {
+        let delta = mb[i] - mean[i];
+        mean[i] += delta * nb / total;
+        m2[i] += m2b[i] + delta * delta * count * nb / total;
+    }
+}
+
 /// Combines the Monte Carlo batches of a case (in batch order, so the
 /// result does not depend on which thread ran which batch) and writes
 /// `mc.parquet`: `output, t, mean, sd` per the contract, plus `outside`,
-/// the fraction of samples outside the spectral `μ ± κσ` at that time.
+/// the fraction of samples outside the spectral `μ ± κσ` at that time, and
+/// `sd_rate`, the standard deviation of the samples' time derivative.
 pub fn reduce_mc(
     cp: &CasePlan,
     jobs: &[Job],
@@ -245,6 +283,7 @@ pub fn reduce_mc(
     let n_out = r.outputs.len();
     let (mut count, mut mean, mut m2) =
         (0.0f64, vec![0.0; n_out * times], vec![0.0; n_out * times]);
+    let (mut rate_mean, mut rate_m2) = (vec![0.0; n_out * times], vec![0.0; n_out * times]);
     let mut outside = vec![0.0; n_out * times];
     let mut ever = vec![0.0; n_out];
     // Per output, every sample's extremes in sample order; the kept histories.
@@ -255,12 +294,13 @@ pub fn reduce_mc(
         let blob = reader.load(key)?;
         let nb = array(&blob, "count", key)?[0];
         let (mb, m2b) = (array(&blob, "mean", key)?, array(&blob, "m2", key)?);
+        combine(&mut mean, &mut m2, count, mb, m2b, nb);
+        let (rb, r2b) = (
+            array(&blob, "rate_mean", key)?,
+            array(&blob, "rate_m2", key)?,
+        );
+        combine(&mut rate_mean, &mut rate_m2, count, rb, r2b, nb);
         let total = count + nb;
-        for i in 0..mean.len() {
-            let delta = mb[i] - mean[i];
-            mean[i] += delta * nb / total;
-            m2[i] += m2b[i] + delta * delta * count * nb / total;
-        }
         for (o, b) in outside.iter_mut().zip(array(&blob, "outside", key)?) {
             *o += b;
         }
@@ -282,6 +322,7 @@ pub fn reduce_mc(
         count = total;
     }
     let sd: Vec<f64> = m2.iter().map(|x| (x / (count - 1.0)).sqrt()).collect();
+    let sd_rate: Vec<f64> = rate_m2.iter().map(|x| (x / (count - 1.0)).sqrt()).collect();
     let fraction: Vec<f64> = outside.iter().map(|x| x / count).collect();
     let mc = r
         .monte_carlo
@@ -302,6 +343,7 @@ pub fn reduce_mc(
         ("mean".to_string(), Column::Float64(mean)),
         ("sd".to_string(), Column::Float64(sd)),
         ("outside".to_string(), Column::Float64(fraction)),
+        ("sd_rate".to_string(), Column::Float64(sd_rate)),
     ]);
     let table = Table {
         columns,

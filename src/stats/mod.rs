@@ -6,9 +6,11 @@
 
 pub mod convergence;
 pub mod grid;
+pub mod rate;
 
 pub use convergence::{ConvergenceBand, convergence_bands};
 pub use grid::{FrequencyGrid, Spacing};
+pub use rate::{RateShares, Stencils, rate_shares, rate_statistics};
 
 use crate::solve::FrfChunk;
 
