@@ -5,7 +5,8 @@
 //! writing, Monte Carlo 1000 samples; a naive per-frequency baseline on a
 //! slice of the grid (same results to 1e-9, checked in `naive_baseline`)
 //! gives the speed-up as a ratio measured in one run; scaling series in
-//! frequencies, time steps, modes per span and spans. See BENCHMARKS.md.
+//! frequencies, time steps, modes per span, spans and vehicles. See
+//! BENCHMARKS.md.
 
 use divan::Bencher;
 use std::f64::consts::PI;
@@ -317,6 +318,34 @@ fn scale_spans(b: Bencher, spans: usize) {
     doc.time.end = 1.0;
     let span = doc.bridge.spans[0].clone();
     doc.bridge.spans = vec![span; spans];
+    let r = resolve(&doc);
+    b.bench(|| sd(&r, Method::Exact));
+}
+
+/// Scaling: vehicles in the train (1 → 8 of the paper's coaches, 7.5 m
+/// apart; 15 bridge modes + 10 DOFs and 4 wheelsets per coach), 1 s window.
+#[divan::bench(args = [1, 2, 4, 8], sample_count = 3)]
+fn scale_vehicles(b: Bencher, vehicles: u32) {
+    let mut doc = vbi_study::study::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/paper-train.yaml"
+    )))
+    .expect("the shipped study loads")
+    .doc;
+    doc.frequency.as_mut().unwrap().points = 250;
+    doc.time.end = 1.0;
+    doc.monte_carlo = None;
+    let train = doc.train.as_mut().expect("paper-train has a train");
+    if vehicles == 1 {
+        train.truncate(1);
+    } else {
+        train[1].count = Some(vehicles - 1);
+    }
+    // Outputs on the first vehicle and the bridge only, so that every size runs the same ones.
+    doc.outputs.retain(|o| {
+        o.dof.as_deref().is_none_or(|d| d.starts_with("vehicle1."))
+            && o.contact_force.is_none_or(|w| w == 1)
+    });
     let r = resolve(&doc);
     b.bench(|| sd(&r, Method::Exact));
 }
