@@ -16,6 +16,7 @@
 
 pub mod bridge;
 pub mod dense;
+pub(crate) mod elements;
 pub mod hslm;
 pub mod library;
 pub mod observable;
@@ -24,6 +25,7 @@ pub mod quadrature;
 pub mod vehicle;
 
 pub use bridge::{Bridge, Mode, Span};
+use elements::ElementTable;
 pub use observable::{Observable, Quantity};
 pub use operator::{BLOCK, Configuration, Excitation, blocks};
 pub use vehicle::{ArticulatedParams, FourAxleParams, TwoAxleParams, Vehicle};
@@ -50,6 +52,9 @@ pub struct System {
     pub static_loads: Vec<f64>,
     /// Diagonal of `M⁻¹` over all DOFs (vehicle, then bridge modes).
     inv_mass: Vec<f64>,
+    /// The vehicle's elements flattened for the block kernel (boxed: a
+    /// `System` is moved around by value in case descriptions).
+    elements: Box<ElementTable>,
 }
 
 impl System {
@@ -89,6 +94,7 @@ impl System {
             .map(|m| 1.0 / m)
             .collect();
         System {
+            elements: Box::new(ElementTable::new(&vehicle)),
             vehicle,
             bridge,
             contacts,

@@ -20,12 +20,17 @@
 //! updated in place.
 
 use super::System;
+use super::elements::ElementTable;
 
 /// The time-dependent part of the operator: which modes each wheel touches
 /// and their shapes `g_i = φ(x_i)`, slopes `g'_i = φ'(x_i)` there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Configuration {
     pub wheels: Vec<WheelContact>,
+    /// The same contacts seen from the modes: mode `m`'s wheels and their
+    /// `φ_m(x_i)`, `loads[load_start[m]..load_start[m + 1]]` in wheel order.
+    loads: Vec<(usize, f64)>,
+    load_start: Vec<usize>,
 }
 
 /// The modes under one wheel (those of the span it is on; none off the bridge).
@@ -71,6 +76,28 @@ impl Excitation<'static> {
     };
 }
 
+impl Configuration {
+    /// Rebuilds the per-mode view `loads` from `wheels`.
+    fn index_loads(&mut self) {
+        self.loads.clear();
+        for m in 0..self.load_start.len() - 1 {
+            self.load_start[m] = self.loads.len();
+            for (i, w) in self.wheels.iter().enumerate() {
+                if (w.first_mode..w.first_mode + w.len).contains(&m) {
+                    self.loads.push((i, w.g[m - w.first_mode]));
+                }
+            }
+        }
+        *self.load_start.last_mut().expect("one past the last mode") = self.loads.len();
+    }
+
+    /// Mode `m`'s wheels `(i, φ_m(x_i))`, in wheel order.
+    #[inline(always)]
+    pub(crate) fn loads_on(&self, m: usize) -> &[(usize, f64)] {
+        &self.loads[self.load_start[m]..self.load_start[m + 1]]
+    }
+}
+
 impl System {
     /// A configuration sized for this system (every wheel off the bridge).
     pub fn new_configuration(&self) -> Configuration {
@@ -84,6 +111,8 @@ impl System {
                     gp: vec![0.0; n],
                 })
                 .collect(),
+            loads: Vec::with_capacity(self.n_wheels() * n),
+            load_start: vec![0; self.bridge.n_modes() + 1],
         }
     }
 
@@ -102,6 +131,159 @@ impl System {
                     self.bridge.shapes_on(span, x, g, gp);
                 }
                 None => w.len = 0,
+            }
+        }
+        cfg.index_loads();
+    }
+
+    /// Rows (of one block) of scratch space [`Self::accelerations_rows`]
+    /// needs: the element forces, then the contact forces.
+    pub fn scratch_rows(&self) -> usize {
+        self.elements.len() + self.n_wheels()
+    }
+
+    /// Accelerations of the full time-varying system on one block,
+    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, handed to `sink.put(d, a_d)` row by
+    /// row in DOF order (each row once, already scaled by `1/M_dd`).
+    ///
+    /// The forces are gathered per DOF rather than scattered per element
+    /// and wheel, so each row is formed in registers and leaves once (the
+    /// caller can fold it straight into its own update): first the element
+    /// forces and the contact forces `F_i` of every wheel into `scratch`
+    /// ([`Self::scratch_rows`] rows of stride `W`), then per vehicle DOF
+    /// `0 − Σ b·f_e − F_i`, per mode `0 − (k q + c q̇) + Σ_i φ(x_i)(F_i +
+    /// P_i)`. Per lane these are the operations of the scatter
+    /// ([`Self::accelerations_block`]) in the same order: the same bits.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn accelerations_rows<const W: usize>(
+        &self,
+        cfg: &Configuration,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        exc: Excitation<'_>,
+        first: usize,
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
+    ) {
+        let (ef, cf) = scratch.split_at_mut(self.elements.len() * W);
+        self.elements.forces_block::<W>(u, v, s_in, ef);
+        self.contact_rows_block::<W>(cfg, u, v, s_in, exc, first, cf);
+        let im = self.inv_mass();
+        for (d, &wheel) in self.elements.wheels_of_dofs().iter().enumerate() {
+            let mut t = self.elements.gather_block::<W>(d, ef);
+            if let Some(i) = wheel {
+                let f = row::<W>(cf, i, W);
+                for l in 0..W {
+                    t[l] -= f[l];
+                }
+            }
+            sink.put(d, &scaled(&t, im[d]));
+        }
+        let nv = self.vehicle.n_dofs();
+        for (m, mode) in self.bridge.modes.iter().enumerate() {
+            lane_barrier();
+            let (x, xd) = (*row::<W>(u, nv + m, s_in), *row::<W>(v, nv + m, s_in));
+            let mut t = [0.0; W];
+            for l in 0..W {
+                t[l] -= mode.stiffness * x[l] + mode.damping * xd[l];
+            }
+            for &(i, g) in cfg.loads_on(m) {
+                lane_barrier();
+                let f = row::<W>(cf, i, W);
+                if exc.static_loads {
+                    let p = self.static_loads[i];
+                    for l in 0..W {
+                        t[l] += g * (f[l] + p);
+                    }
+                } else {
+                    for l in 0..W {
+                        t[l] += g * f[l];
+                    }
+                }
+            }
+            sink.put(nv + m, &scaled(&t, im[nv + m]));
+        }
+    }
+
+    /// The vehicle's elements in the kernel's flat form.
+    pub(crate) fn elements(&self) -> &ElementTable {
+        &self.elements
+    }
+
+    /// The track input of every wheel, `k_c r_i + c_c ṙ_i`, on one block
+    /// into row `i` of `f` (stride `W`); zero rows for smooth track.
+    #[inline(always)]
+    pub(crate) fn track_rows_block<const W: usize>(
+        &self,
+        exc: Excitation<'_>,
+        first: usize,
+        f: &mut [f64],
+    ) {
+        for i in 0..self.n_wheels() {
+            lane_barrier();
+            let o = row_mut::<W>(f, i, W);
+            let (Some(r), Some(rd)) = (exc.r, exc.r_dot) else {
+                *o = [0.0; W];
+                continue;
+            };
+            let (kc, cc) = (self.contacts[i].stiffness, self.contacts[i].damping);
+            let ri = *row::<W>(&r[first..], i, exc.stride);
+            let rdi = *row::<W>(&rd[first..], i, exc.stride);
+            for l in 0..W {
+                o[l] = kc * ri[l] + cc * rdi[l];
+            }
+        }
+    }
+
+    /// The dynamic contact force `F_i = k_c δ_i + c_c δ̇_i` of every wheel on
+    /// one block into row `i` of `f` (stride `W`), `δ`, `δ̇` as in
+    /// [`Self::contact_forces_block`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn contact_rows_block<const W: usize>(
+        &self,
+        cfg: &Configuration,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        exc: Excitation<'_>,
+        first: usize,
+        f: &mut [f64],
+    ) {
+        let speed = self.speed;
+        let nv = self.vehicle.n_dofs();
+        for (i, (w, wheel)) in cfg.wheels.iter().zip(&self.vehicle.wheelsets).enumerate() {
+            lane_barrier();
+            let (kc, cc) = (self.contacts[i].stiffness, self.contacts[i].damping);
+            let mut delta = *row::<W>(u, wheel.dof, s_in);
+            let mut delta_dot = *row::<W>(v, wheel.dof, s_in);
+            for k in 0..w.len {
+                lane_barrier();
+                let q = nv + w.first_mode + k;
+                let (g, gp) = (w.g[k], speed * w.gp[k]);
+                let (uq, vq) = (*row::<W>(u, q, s_in), *row::<W>(v, q, s_in));
+                for l in 0..W {
+                    delta[l] -= g * uq[l];
+                    delta_dot[l] -= g * vq[l] + gp * uq[l];
+                }
+            }
+            if let Some(r) = exc.r {
+                let r = *row::<W>(&r[first..], i, exc.stride);
+                for l in 0..W {
+                    delta[l] -= r[l];
+                }
+            }
+            if let Some(rd) = exc.r_dot {
+                let rd = *row::<W>(&rd[first..], i, exc.stride);
+                for l in 0..W {
+                    delta_dot[l] -= rd[l];
+                }
+            }
+            let o = row_mut::<W>(f, i, W);
+            for l in 0..W {
+                o[l] = kc * delta[l] + cc * delta_dot[l];
             }
         }
     }
@@ -448,6 +630,42 @@ impl System {
             let o = &mut out[first..];
             self.track_input_block::<W>(cfg, exc, first, o, lanes)
         });
+    }
+}
+
+/// `t·s` lane by lane (a row of generalised forces into accelerations).
+#[inline(always)]
+pub(crate) fn scaled<const W: usize>(t: &[f64; W], s: f64) -> [f64; W] {
+    let mut r = [0.0; W];
+    for l in 0..W {
+        r[l] = t[l] * s;
+    }
+    r
+}
+
+/// Takes the rows of a block's accelerations as they are formed.
+pub trait RowSink<const W: usize> {
+    /// Row `d` (DOF `d`'s `W` lanes).
+    fn put(&mut self, d: usize, a: &[f64; W]);
+}
+
+/// A [`RowSink`] that stores rows into a strided lane array.
+pub(crate) struct StoreRows<'a> {
+    out: &'a mut [f64],
+    stride: usize,
+}
+
+impl<'a> StoreRows<'a> {
+    /// Row `d` goes to `out[d * stride..][..W]`.
+    pub fn new(out: &'a mut [f64], stride: usize) -> Self {
+        StoreRows { out, stride }
+    }
+}
+
+impl<const W: usize> RowSink<W> for StoreRows<'_> {
+    #[inline(always)]
+    fn put(&mut self, d: usize, a: &[f64; W]) {
+        *row_mut::<W>(self.out, d, self.stride) = *a;
     }
 }
 

@@ -14,6 +14,7 @@ use super::lti::vehicle_on_rigid_track;
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
+use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
 
 /// Output amplitudes `o(ω, t)` of a chunk of frequencies on the output grid.
@@ -267,6 +268,10 @@ impl Staged for ExactFrf<'_> {
         self.stages.prepare(self.sys, k, t, side);
     }
 
+    fn scratch_rows(&self) -> usize {
+        self.sys.scratch_rows()
+    }
+
     #[inline(always)]
     fn accelerations<const W: usize>(
         &self,
@@ -275,11 +280,12 @@ impl Staged for ExactFrf<'_> {
         u: &[f64],
         v: &[f64],
         s_in: usize,
-        a: &mut [f64],
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
     ) {
         let (cfg, exc) = self.stages.stage(k);
         self.sys
-            .accelerations_block::<W>(cfg, u, v, s_in, exc, first, a, W, None);
+            .accelerations_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
     }
 }
 

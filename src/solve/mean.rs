@@ -4,6 +4,7 @@
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
+use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
 
 /// `μ_o(t_n)` of each observable, `values[o * times + n]`; contact forces
@@ -35,6 +36,10 @@ impl Staged for MeanSystem<'_> {
         self.sys.configure(t, side, &mut self.cfg[k]);
     }
 
+    fn scratch_rows(&self) -> usize {
+        self.sys.scratch_rows()
+    }
+
     #[inline(always)]
     fn accelerations<const W: usize>(
         &self,
@@ -43,11 +48,12 @@ impl Staged for MeanSystem<'_> {
         u: &[f64],
         v: &[f64],
         s_in: usize,
-        a: &mut [f64],
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
     ) {
         let exc = Excitation::STATIC_LOADS;
         self.sys
-            .accelerations_block::<W>(&self.cfg[k], u, v, s_in, exc, first, a, W, None);
+            .accelerations_rows::<W>(&self.cfg[k], u, v, s_in, exc, first, scratch, sink);
     }
 }
 

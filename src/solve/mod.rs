@@ -30,7 +30,7 @@ pub(crate) fn march<S: Staged>(
     v: &mut [f64],
     mut observe: impl FnMut(usize, &mut S, &[f64], &[f64]),
 ) {
-    let mut rk = Rk4::new(u.len() / lanes.max(1));
+    let mut rk = Rk4::new(u.len() / lanes.max(1), sys.scratch_rows());
     observe(0, sys, u, v);
     for (n, interval) in schedule.intervals.iter().enumerate() {
         for &s in interval {

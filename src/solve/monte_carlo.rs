@@ -9,6 +9,7 @@ use std::ops::Range;
 use super::march;
 use super::rk4::Staged;
 use super::schedule::{Schedule, TimeGrid};
+use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
 use crate::track::samples::{Components, Profile, phases};
 
@@ -121,6 +122,10 @@ impl<P: LaneProfile> Staged for McSystem<'_, P> {
         self.fill(k, t, side);
     }
 
+    fn scratch_rows(&self) -> usize {
+        self.sys.scratch_rows()
+    }
+
     #[inline(always)]
     fn accelerations<const W: usize>(
         &self,
@@ -129,11 +134,12 @@ impl<P: LaneProfile> Staged for McSystem<'_, P> {
         u: &[f64],
         v: &[f64],
         s_in: usize,
-        a: &mut [f64],
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
     ) {
         let exc = self.excitation(k);
         self.sys
-            .accelerations_block::<W>(&self.cfg[k], u, v, s_in, exc, first, a, W, None);
+            .accelerations_rows::<W>(&self.cfg[k], u, v, s_in, exc, first, scratch, sink);
     }
 }
 

@@ -22,7 +22,8 @@ use super::frf::{FrfChunk, HarmonicStages, initial_state};
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
-use crate::model::operator::{lane_barrier, per_block, row, row_mut};
+use crate::model::operator::RowSink;
+use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
 use crate::model::quadrature::GAUSS_8;
 use crate::model::{Configuration, Excitation, Observable, System};
 
@@ -73,6 +74,8 @@ struct AveragedContact {
     /// Per touched row: its DOF and its entries `(column position in
     /// dofs, c̄, k̄)`.
     rows: Vec<SparseRow>,
+    /// Per coupled-system DOF, its index in `rows` (if it has a row).
+    row_of: Vec<Option<usize>>,
 }
 
 impl AveragedContact {
@@ -90,7 +93,7 @@ impl AveragedContact {
         let dofs: Vec<usize> = (0..n)
             .filter(|&i| (0..n).any(|j| nonzero(i, j) || nonzero(j, i)))
             .collect();
-        let rows = dofs
+        let rows: Vec<SparseRow> = dofs
             .iter()
             .filter(|&&i| dofs.iter().any(|&j| nonzero(i, j)))
             .map(|&i| {
@@ -111,59 +114,73 @@ impl AveragedContact {
                 (i, entries)
             })
             .collect();
-        AveragedContact { dofs, rows }
+        let mut row_of = vec![None; n];
+        for (r, (i, _)) in rows.iter().enumerate() {
+            row_of[*i] = Some(r);
+        }
+        AveragedContact { dofs, rows, row_of }
     }
 
-    /// `out += C̄_c (v_prev − v) + K̄_c (u_prev − u)` on one block, with
-    /// `prev = None` meaning zero: order k's right-hand side `(C̄ − C(t))ẏ_{k−1}
-    /// + …` and its own `−C̄_c ẏ_k − K̄_c y_k` in one sparse product (the
-    /// operator is linear, so the two applications merge). Rows of `u`, `v`,
-    /// `prev` have stride `s_in`, rows of `out` stride `s_out`.
-    #[allow(clippy::too_many_arguments)]
+    /// Rows (of one block) of scratch [`Self::differences_block`] fills.
+    fn scratch_rows(&self) -> usize {
+        2 * self.dofs.len()
+    }
+
+    /// `u_prev − u`, `v_prev − v` of the touched DOFs on one block into rows
+    /// `p` (position in `dofs`) and `dofs.len() + p` of `diff` (stride `W`),
+    /// with `prev = None` meaning zero. Order k's right-hand side
+    /// `(C̄ − C(t))ẏ_{k−1} + …` and its own `−C̄_c ẏ_k − K̄_c y_k` are one
+    /// sparse product of these (the operator is linear, so the two
+    /// applications merge), and each difference is formed once, not once
+    /// per entry that reads it.
     #[inline(always)]
-    fn add_difference_block<const W: usize>(
+    fn differences_block<const W: usize>(
         &self,
         prev: Option<(&[f64], &[f64])>,
         u: &[f64],
         v: &[f64],
         s_in: usize,
-        out: &mut [f64],
-        s_out: usize,
+        diff: &mut [f64],
     ) {
-        for (i, entries) in &self.rows {
+        let nd = self.dofs.len();
+        for (p, &d) in self.dofs.iter().enumerate() {
             lane_barrier();
-            let mut acc = [0.0; W];
-            for &(p, c, k) in entries {
-                lane_barrier();
-                let d = self.dofs[p];
-                let (ud, vd) = (*row::<W>(u, d, s_in), *row::<W>(v, d, s_in));
-                let (mut du, mut dv) = ([0.0; W], [0.0; W]);
-                match prev {
-                    Some((up, vp)) => {
-                        let (upd, vpd) = (*row::<W>(up, d, s_in), *row::<W>(vp, d, s_in));
-                        for l in 0..W {
-                            du[l] = upd[l] - ud[l];
-                            dv[l] = vpd[l] - vd[l];
-                        }
-                    }
-                    None => {
-                        for l in 0..W {
-                            du[l] = -ud[l];
-                            dv[l] = -vd[l];
-                        }
+            let (ud, vd) = (*row::<W>(u, d, s_in), *row::<W>(v, d, s_in));
+            let (mut du, mut dv) = ([0.0; W], [0.0; W]);
+            match prev {
+                Some((up, vp)) => {
+                    let (upd, vpd) = (*row::<W>(up, d, s_in), *row::<W>(vp, d, s_in));
+                    for l in 0..W {
+                        du[l] = upd[l] - ud[l];
+                        dv[l] = vpd[l] - vd[l];
                     }
                 }
-                for l in 0..W {
-                    acc[l] += c * dv[l] + k * du[l];
+                None => {
+                    for l in 0..W {
+                        du[l] = -ud[l];
+                        dv[l] = -vd[l];
+                    }
                 }
             }
-            let o = row_mut::<W>(out, *i, s_out);
-            let mut t = *o;
-            for l in 0..W {
-                t[l] += acc[l];
-            }
-            *o = t;
+            *row_mut::<W>(diff, p, W) = du;
+            *row_mut::<W>(diff, nd + p, W) = dv;
         }
+    }
+
+    /// Row `r` of `C̄_c Δv + K̄_c Δu` from the differences of
+    /// [`Self::differences_block`], summed in entry order from zero.
+    #[inline(always)]
+    fn product_row<const W: usize>(&self, r: usize, diff: &[f64]) -> [f64; W] {
+        let nd = self.dofs.len();
+        let mut acc = [0.0; W];
+        for &(p, c, k) in &self.rows[r].1 {
+            lane_barrier();
+            let (du, dv) = (*row::<W>(diff, p, W), *row::<W>(diff, nd + p, W));
+            for l in 0..W {
+                acc[l] += c * dv[l] + k * du[l];
+            }
+        }
+        acc
     }
 }
 
@@ -194,11 +211,19 @@ struct Series<'a> {
 
 impl Series<'_> {
     /// Accelerations of every order on one block, for configuration `cfg`
-    /// and track input `exc` (rows of `u`, `v` with stride `s_in`, of `a`
-    /// with stride `s_out`).
+    /// and track input `exc` (rows of `u`, `v` with stride `s_in`), handed
+    /// to `sink` row by row (order `k`'s DOF `d` is row `k·n + d`).
+    ///
+    /// Per order, as in [`System::accelerations_rows`]: the element forces
+    /// of `y_k`, the contact forces of `y_{k−1}` (for order 0 the track
+    /// input `k_c r + c_c ṙ`) and the differences `y_{k−1} − y_k` go to
+    /// `scratch` first, then every row is gathered in registers: internal
+    /// forces, averaged-contact product, contact or track term, `1/M`.
+    /// Per lane that is the order of operations of a scatter over the same
+    /// terms, term by term.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn block<const W: usize>(
+    fn rows_block<const W: usize>(
         &self,
         cfg: &Configuration,
         exc: Excitation<'_>,
@@ -206,40 +231,76 @@ impl Series<'_> {
         u: &[f64],
         v: &[f64],
         s_in: usize,
-        a: &mut [f64],
-        s_out: usize,
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
     ) {
         let sys = self.sys;
         let n = sys.n_dofs();
-        for d in 0..(self.order + 1) * n {
-            lane_barrier();
-            *row_mut::<W>(a, d, s_out) = [0.0; W];
-        }
+        let nv = sys.vehicle.n_dofs();
+        let im = sys.inv_mass();
+        let (ef, rest) = scratch.split_at_mut(sys.elements().len() * W);
+        let (cf, diff) = rest.split_at_mut(sys.n_wheels() * W);
         for k in 0..=self.order {
             let (uk, vk) = (&u[k * n * s_in..], &v[k * n * s_in..]);
-            let ak = &mut a[k * n * s_out..];
-            sys.internal_forces_block::<W>(uk, vk, s_in, ak, s_out);
-            if k == 0 {
-                self.avg
-                    .add_difference_block::<W>(None, uk, vk, s_in, ak, s_out);
-                sys.track_input_block::<W>(cfg, exc, first, ak, s_out);
-            } else {
-                let (up, vp) = (&u[(k - 1) * n * s_in..], &v[(k - 1) * n * s_in..]);
-                self.avg
-                    .add_difference_block::<W>(Some((up, vp)), uk, vk, s_in, ak, s_out);
-                sys.contact_forces_block::<W>(
-                    cfg,
-                    up,
-                    vp,
-                    s_in,
-                    Excitation::NONE,
-                    first,
-                    ak,
-                    s_out,
-                    None,
-                );
+            let prev = (k > 0).then(|| (&u[(k - 1) * n * s_in..], &v[(k - 1) * n * s_in..]));
+            sys.elements().forces_block::<W>(uk, vk, s_in, ef);
+            match prev {
+                None => sys.track_rows_block::<W>(exc, first, cf),
+                Some((up, vp)) => {
+                    sys.contact_rows_block::<W>(cfg, up, vp, s_in, Excitation::NONE, first, cf)
+                }
             }
-            sys.inverse_mass_block::<W>(ak, s_out);
+            self.avg.differences_block::<W>(prev, uk, vk, s_in, diff);
+            // Order 0 is driven by the track (`+T` on the wheel, `−g·T` on
+            // the modes), the others by `−C_c(t) ẏ_{k−1} − …` (`−F`, `+g·F`).
+            let sign = if k == 0 { -1.0 } else { 1.0 };
+            for (d, &wheel) in sys.elements().wheels_of_dofs().iter().enumerate() {
+                let mut t = sys.elements().gather_block::<W>(d, ef);
+                self.add_product(d, diff, &mut t);
+                if let Some(i) = wheel {
+                    let f = row::<W>(cf, i, W);
+                    if k == 0 {
+                        for l in 0..W {
+                            t[l] += f[l];
+                        }
+                    } else {
+                        for l in 0..W {
+                            t[l] -= f[l];
+                        }
+                    }
+                }
+                sink.put(k * n + d, &scaled(&t, im[d]));
+            }
+            for (m, mode) in sys.bridge.modes.iter().enumerate() {
+                lane_barrier();
+                let q = nv + m;
+                let (x, xd) = (*row::<W>(uk, q, s_in), *row::<W>(vk, q, s_in));
+                let mut t = [0.0; W];
+                for l in 0..W {
+                    t[l] -= mode.stiffness * x[l] + mode.damping * xd[l];
+                }
+                self.add_product(q, diff, &mut t);
+                for &(i, g) in cfg.loads_on(m) {
+                    lane_barrier();
+                    let f = row::<W>(cf, i, W);
+                    let g = sign * g;
+                    for l in 0..W {
+                        t[l] += g * f[l];
+                    }
+                }
+                sink.put(k * n + q, &scaled(&t, im[q]));
+            }
+        }
+    }
+
+    /// `t += (C̄_c Δv + K̄_c Δu)_d` when DOF `d` has a row of the product.
+    #[inline(always)]
+    fn add_product<const W: usize>(&self, d: usize, diff: &[f64], t: &mut [f64; W]) {
+        if let Some(r) = self.avg.row_of[d] {
+            let acc = self.avg.product_row::<W>(r, diff);
+            for l in 0..W {
+                t[l] += acc[l];
+            }
         }
     }
 
@@ -258,15 +319,13 @@ impl Series<'_> {
         a: &mut [f64],
         forces: &mut [f64],
         scratch: &mut [f64],
+        block_scratch: &mut [f64],
     ) {
         let (sys, lanes) = (self.sys, self.stages.lanes);
         sys.configure(t, side, cfg);
         self.stages.harmonic.fill(t);
         let exc = self.stages.harmonic.excitation();
-        per_block!(lanes, |first, W| {
-            let (u, v, a) = (&u[first..], &v[first..], &mut a[first..]);
-            self.block::<W>(cfg, exc, first, u, v, lanes, a, lanes)
-        });
+        self.accelerations_into(cfg, exc, u, v, a, block_scratch);
         let b = sys.n_dofs() * lanes;
         let nf = sys.n_wheels() * lanes;
         for k in 0..=self.order {
@@ -284,9 +343,88 @@ impl Series<'_> {
     }
 }
 
+impl Series<'_> {
+    /// Accelerations of every order for every lane into `a` (stride
+    /// `lanes`), compiled for AVX-512 or AVX2 when the CPU has them (same
+    /// roundings: no FMA).
+    fn accelerations_into(
+        &self,
+        cfg: &Configuration,
+        exc: Excitation<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has just been checked to support AVX-512F.
+                return unsafe { self.accelerations_avx512(cfg, exc, u, v, a, scratch) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has just been checked to support AVX2.
+                return unsafe { self.accelerations_avx2(cfg, exc, u, v, a, scratch) };
+            }
+        }
+        self.accelerations_lanes(cfg, exc, u, v, a, scratch);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn accelerations_avx512(
+        &self,
+        cfg: &Configuration,
+        exc: Excitation<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        self.accelerations_lanes(cfg, exc, u, v, a, scratch);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn accelerations_avx2(
+        &self,
+        cfg: &Configuration,
+        exc: Excitation<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        self.accelerations_lanes(cfg, exc, u, v, a, scratch);
+    }
+
+    #[inline(always)]
+    fn accelerations_lanes(
+        &self,
+        cfg: &Configuration,
+        exc: Excitation<'_>,
+        u: &[f64],
+        v: &[f64],
+        a: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        let (lanes, rows) = (self.stages.lanes, self.scratch_rows());
+        per_block!(lanes, |first, W| {
+            let (u, v) = (&u[first..], &v[first..]);
+            let mut store = StoreRows::new(&mut a[first..], lanes);
+            let scratch = &mut scratch[..rows * W];
+            self.rows_block::<W>(cfg, exc, first, u, v, lanes, scratch, &mut store)
+        });
+    }
+}
+
 impl Staged for Series<'_> {
     fn prepare(&mut self, k: usize, t: f64, side: f64) {
         self.stages.prepare(self.sys, k, t, side);
+    }
+
+    fn scratch_rows(&self) -> usize {
+        self.sys.scratch_rows() + self.avg.scratch_rows()
     }
 
     #[inline(always)]
@@ -297,10 +435,11 @@ impl Staged for Series<'_> {
         u: &[f64],
         v: &[f64],
         s_in: usize,
-        a: &mut [f64],
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
     ) {
         let (cfg, exc) = self.stages.stage(k);
-        self.block::<W>(cfg, exc, first, u, v, s_in, a, W);
+        self.rows_block::<W>(cfg, exc, first, u, v, s_in, scratch, sink);
     }
 }
 
@@ -328,6 +467,7 @@ pub fn solve_perturbation(
     };
     let mut cfg = sys.new_configuration();
     let mut scratch = vec![0.0; b];
+    let mut block_scratch = vec![0.0; series.scratch_rows() * BLOCK];
     let mut u = vec![0.0; (order + 1) * b];
     let mut v = vec![0.0; (order + 1) * b];
     let (u0, v0) = initial_state(sys, freqs_hz);
@@ -361,6 +501,7 @@ pub fn solve_perturbation(
                 &mut a,
                 &mut forces,
                 &mut scratch,
+                &mut block_scratch,
             );
             for (o, obs) in observables.iter().enumerate() {
                 total.fill(0.0);

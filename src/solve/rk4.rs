@@ -6,7 +6,7 @@
 //! (`|λ|h ≲ 2.8`) is far above the accuracy limit the step rule uses.
 
 use super::schedule::Substep;
-use crate::model::operator::{BLOCK, lane_barrier, per_block, row, row_mut};
+use crate::model::operator::{BLOCK, RowSink, lane_barrier, per_block, row, row_mut};
 
 /// A second-order system `ü = a(t, u, u̇)` over many lanes, evaluated in
 /// stages: per substep the integrator first readies the three stage times
@@ -18,10 +18,17 @@ pub trait Staged {
     /// (both midpoint stages), `2` at `t + h`. Called in that order.
     fn prepare(&mut self, k: usize, t: f64, side: f64);
 
+    /// Rows (of stride `W`) of scratch space that [`Self::accelerations`] may use.
+    fn scratch_rows(&self) -> usize {
+        0
+    }
+
     /// Accelerations of the `W` lanes from lane `first` at prepared stage
     /// `k`: rows of `u`, `v` with stride `s_in` (the slices start at the
-    /// block's first lane), written to the rows of `a` with stride `W`.
-    /// Implementations should be `#[inline(always)]` so that they are
+    /// block's first lane); row `d` of the result goes to `sink.put(d, a_d)`,
+    /// once for every DOF (so the integrator can fold it into its stage
+    /// update at once). `scratch` has [`Self::scratch_rows`] rows of stride
+    /// `W`. Implementations should be `#[inline(always)]` so that they are
     /// compiled into the integrator's vectorised code.
     #[allow(clippy::too_many_arguments)]
     fn accelerations<const W: usize>(
@@ -31,11 +38,14 @@ pub trait Staged {
         u: &[f64],
         v: &[f64],
         s_in: usize,
-        a: &mut [f64],
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
     );
 }
 
 /// One block's stage buffers (sized once for the widest block, reused).
+/// The stage values ping-pong between `(ut, vt)` and `(ut2, vt2)`: a stage
+/// reads one pair while its accelerations, row by row, write the next.
 #[derive(Debug, Clone)]
 pub struct Rk4 {
     n: usize,
@@ -43,14 +53,17 @@ pub struct Rk4 {
     vb: Vec<f64>,
     ut: Vec<f64>,
     vt: Vec<f64>,
+    ut2: Vec<f64>,
+    vt2: Vec<f64>,
     su: Vec<f64>,
     sv: Vec<f64>,
-    a: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 impl Rk4 {
-    /// For a system of `n` DOFs.
-    pub fn new(n: usize) -> Self {
+    /// For a system of `n` DOFs whose accelerations need `scratch_rows`
+    /// rows of scratch ([`Staged::scratch_rows`]).
+    pub fn new(n: usize, scratch_rows: usize) -> Self {
         let len = n * BLOCK;
         Rk4 {
             n,
@@ -58,9 +71,11 @@ impl Rk4 {
             vb: vec![0.0; len],
             ut: vec![0.0; len],
             vt: vec![0.0; len],
+            ut2: vec![0.0; len],
+            vt2: vec![0.0; len],
             su: vec![0.0; len],
             sv: vec![0.0; len],
-            a: vec![0.0; len],
+            scratch: vec![0.0; scratch_rows * BLOCK],
         }
     }
 
@@ -144,7 +159,9 @@ impl Rk4 {
 
     /// The four stages of one block of `W` lanes from lane `first`: the
     /// block's state is copied into contiguous buffers (rows of stride `W`),
-    /// so every update below is one flat loop the compiler vectorises.
+    /// and each stage's accelerations go row by row straight into the
+    /// textbook stage update (`k_i` sums in `su`, `sv`; the next stage's
+    /// arguments), per lane in a fixed order.
     #[inline(always)]
     fn block<S: Staged, const W: usize>(
         &mut self,
@@ -163,52 +180,155 @@ impl Rk4 {
             vb,
             ut,
             vt,
+            ut2,
+            vt2,
             su,
             sv,
-            a,
+            scratch,
             ..
         } = self;
-        let (ub, vb, ut, vt, su, sv, a) = (
+        let (ub, vb, ut, vt, ut2, vt2, su, sv) = (
             &mut ub[..m],
             &mut vb[..m],
             &mut ut[..m],
             &mut vt[..m],
+            &mut ut2[..m],
+            &mut vt2[..m],
             &mut su[..m],
             &mut sv[..m],
-            &mut a[..m],
         );
+        let scratch = &mut scratch[..sys.scratch_rows() * W];
         for d in 0..n {
             lane_barrier();
             *row_mut::<W>(ub, d, W) = *row::<W>(&u[first..], d, lanes);
             *row_mut::<W>(vb, d, W) = *row::<W>(&v[first..], d, lanes);
         }
-        sys.accelerations::<W>(0, first, ub, vb, W, a);
-        for i in 0..m {
-            su[i] = vb[i];
-            sv[i] = a[i];
-            ut[i] = ub[i] + half * vb[i];
-            vt[i] = vb[i] + half * a[i];
-        }
+        let mut start = Start {
+            x: ub,
+            xd: vb,
+            s: su,
+            sd: sv,
+            y: ut,
+            yd: vt,
+            half,
+        };
+        sys.accelerations::<W>(0, first, ub, vb, W, scratch, &mut start);
+        let (mut cur, mut next) = ((ut, vt), (ut2, vt2));
         for step in [half, h] {
-            sys.accelerations::<W>(1, first, ut, vt, W, a);
-            for i in 0..m {
-                su[i] += 2.0 * vt[i];
-                sv[i] += 2.0 * a[i];
-                ut[i] = ub[i] + step * vt[i];
-                vt[i] = vb[i] + step * a[i];
-            }
+            let mut mid = Middle {
+                x: ub,
+                xd: vb,
+                vs: cur.1,
+                s: su,
+                sd: sv,
+                y: next.0,
+                yd: next.1,
+                step,
+            };
+            sys.accelerations::<W>(1, first, cur.0, cur.1, W, scratch, &mut mid);
+            std::mem::swap(&mut cur, &mut next);
         }
-        sys.accelerations::<W>(2, first, ut, vt, W, a);
-        let sixth = h / 6.0;
-        for i in 0..m {
-            ub[i] += sixth * (su[i] + vt[i]);
-            vb[i] += sixth * (sv[i] + a[i]);
-        }
+        let mut finish = Finish {
+            vs: cur.1,
+            s: su,
+            sd: sv,
+            x: ub,
+            xd: vb,
+            sixth: h / 6.0,
+        };
+        sys.accelerations::<W>(2, first, cur.0, cur.1, W, scratch, &mut finish);
         for d in 0..n {
             lane_barrier();
             *row_mut::<W>(&mut u[first..], d, lanes) = *row::<W>(ub, d, W);
             *row_mut::<W>(&mut v[first..], d, lanes) = *row::<W>(vb, d, W);
         }
+    }
+}
+
+/// Stage 1's update: `k_1 = (v, a)` starts the sums, the argument of
+/// stage 2 is `(u + h/2·v, v + h/2·a)`.
+struct Start<'a> {
+    x: &'a [f64],
+    xd: &'a [f64],
+    s: &'a mut [f64],
+    sd: &'a mut [f64],
+    y: &'a mut [f64],
+    yd: &'a mut [f64],
+    half: f64,
+}
+
+impl<const W: usize> RowSink<W> for Start<'_> {
+    #[inline(always)]
+    fn put(&mut self, d: usize, a: &[f64; W]) {
+        let (a, x, xd) = (*a, *row::<W>(self.x, d, W), *row::<W>(self.xd, d, W));
+        let (mut y, mut yd) = ([0.0; W], [0.0; W]);
+        for l in 0..W {
+            y[l] = x[l] + self.half * xd[l];
+            yd[l] = xd[l] + self.half * a[l];
+        }
+        *row_mut::<W>(self.s, d, W) = xd;
+        *row_mut::<W>(self.sd, d, W) = a;
+        *row_mut::<W>(self.y, d, W) = y;
+        *row_mut::<W>(self.yd, d, W) = yd;
+    }
+}
+
+/// Stages 2 and 3: `k_i = (vs, a)` enters the sums twice, the next argument
+/// is `(u + step·vs, v + step·a)`.
+struct Middle<'a> {
+    x: &'a [f64],
+    xd: &'a [f64],
+    /// This stage's argument velocity.
+    vs: &'a [f64],
+    s: &'a mut [f64],
+    sd: &'a mut [f64],
+    y: &'a mut [f64],
+    yd: &'a mut [f64],
+    step: f64,
+}
+
+impl<const W: usize> RowSink<W> for Middle<'_> {
+    #[inline(always)]
+    fn put(&mut self, d: usize, a: &[f64; W]) {
+        let (a, x, xd) = (*a, *row::<W>(self.x, d, W), *row::<W>(self.xd, d, W));
+        let vs = *row::<W>(self.vs, d, W);
+        let (mut s, mut sd) = (*row::<W>(self.s, d, W), *row::<W>(self.sd, d, W));
+        let (mut y, mut yd) = ([0.0; W], [0.0; W]);
+        for l in 0..W {
+            s[l] += 2.0 * vs[l];
+            sd[l] += 2.0 * a[l];
+            y[l] = x[l] + self.step * vs[l];
+            yd[l] = xd[l] + self.step * a[l];
+        }
+        *row_mut::<W>(self.s, d, W) = s;
+        *row_mut::<W>(self.sd, d, W) = sd;
+        *row_mut::<W>(self.y, d, W) = y;
+        *row_mut::<W>(self.yd, d, W) = yd;
+    }
+}
+
+/// Stage 4: `u += h/6·(s + vs)`, `v += h/6·(sd + a)`.
+struct Finish<'a> {
+    vs: &'a [f64],
+    s: &'a [f64],
+    sd: &'a [f64],
+    x: &'a mut [f64],
+    xd: &'a mut [f64],
+    sixth: f64,
+}
+
+impl<const W: usize> RowSink<W> for Finish<'_> {
+    #[inline(always)]
+    fn put(&mut self, d: usize, a: &[f64; W]) {
+        let (a, vs) = (*a, *row::<W>(self.vs, d, W));
+        let (s, sd) = (*row::<W>(self.s, d, W), *row::<W>(self.sd, d, W));
+        let (mut x, mut xd) = (*row::<W>(self.x, d, W), *row::<W>(self.xd, d, W));
+        for l in 0..W {
+            x[l] += self.sixth * (s[l] + vs[l]);
+            xd[l] += self.sixth * (sd[l] + a[l]);
+        }
+        *row_mut::<W>(self.x, d, W) = x;
+        *row_mut::<W>(self.xd, d, W) = xd;
     }
 }
 
@@ -230,11 +350,14 @@ mod tests {
             u: &[f64],
             _v: &[f64],
             _s_in: usize,
-            a: &mut [f64],
+            _scratch: &mut [f64],
+            sink: &mut impl RowSink<W>,
         ) {
+            let mut a = [0.0; W];
             for l in 0..W {
                 a[l] = -self.omega * self.omega * u[l];
             }
+            sink.put(0, &a);
         }
     }
 
@@ -243,7 +366,7 @@ mod tests {
         let err = |n: usize| {
             let mut sys = Oscillator { omega: 2.0 };
             let (mut u, mut v) = (vec![1.0], vec![0.0]);
-            let mut rk = Rk4::new(1);
+            let mut rk = Rk4::new(1, 0);
             let h = 1.0 / n as f64;
             for k in 0..n {
                 rk.step(&mut sys, Substep { t: k as f64 * h, h }, 1, &mut u, &mut v);
