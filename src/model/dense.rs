@@ -72,7 +72,7 @@ impl System {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Excitation, testing::paper_system};
+    use super::super::{BLOCK, Excitation, testing::paper_system};
     use super::*;
 
     /// The lane kernel and the dense matrices are two independent readings of
@@ -82,7 +82,7 @@ mod tests {
     fn kernel_matches_dense_operator() {
         let s = paper_system();
         let n = s.n_dofs();
-        let lanes = 11; // one block of 8 and three single lanes
+        let lanes = BLOCK + 3; // one full block and three single lanes
         let mut cfg = s.new_configuration();
         for t in [0.0, 0.2, 0.61, 1.2, 1.7] {
             s.configure(t, t + 1e-6, &mut cfg);
@@ -131,6 +131,53 @@ mod tests {
                         expected[d]
                     );
                 }
+            }
+        }
+    }
+
+    /// The gathered rows of the RK4 kernel and the scattered forces of the
+    /// output path are the same arithmetic in the same order: same bits.
+    #[test]
+    fn gathered_rows_equal_the_scatter_bit_for_bit() {
+        use crate::model::operator::{StoreRows, row};
+        let s = paper_system();
+        let n = s.n_dofs();
+        let w = BLOCK;
+        let mut cfg = s.new_configuration();
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (t, static_loads) in [(0.0, false), (0.2, true), (0.61, false), (1.7, true)] {
+            s.configure(t, t + 1e-6, &mut cfg);
+            let u: Vec<f64> = (0..n * w).map(|_| rnd() * 1e-3).collect();
+            let v: Vec<f64> = (0..n * w).map(|_| rnd() * 1e-2).collect();
+            let r: Vec<f64> = (0..s.n_wheels() * w).map(|_| rnd() * 1e-3).collect();
+            let rd: Vec<f64> = (0..s.n_wheels() * w).map(|_| rnd() * 1e-2).collect();
+            let exc = Excitation {
+                r: Some(&r),
+                r_dot: Some(&rd),
+                stride: w,
+                static_loads,
+            };
+            let (mut a, mut f) = (vec![0.0; n * w], vec![0.0; s.n_wheels() * w]);
+            s.accelerations(&cfg, &u, &v, exc, w, &mut a, Some(&mut f));
+            let mut b = vec![0.0; n * w];
+            let mut scratch = vec![0.0; s.scratch_rows() * w];
+            let mut store = StoreRows::new(&mut b, w);
+            s.accelerations_rows::<BLOCK>(&cfg, &u, &v, w, exc, 0, &mut scratch, &mut store);
+            let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "t = {t}");
+            let forces = &scratch[s.elements().len() * w..];
+            for i in 0..s.n_wheels() {
+                assert_eq!(
+                    bits(row::<BLOCK>(forces, i, w)),
+                    bits(row::<BLOCK>(&f, i, w)),
+                    "t = {t}, wheel {i}"
+                );
             }
         }
     }

@@ -669,8 +669,12 @@ impl<const W: usize> RowSink<W> for StoreRows<'_> {
     }
 }
 
-/// Lanes per block in the hot loops: one AVX-512 register of `f64`, two AVX2 ones.
-pub const BLOCK: usize = 8;
+/// Lanes per block in the hot loops: two AVX-512 registers of `f64`, four
+/// AVX2 ones. With rows gathered in registers the kernel is bound by its
+/// per-row bookkeeping (indices, bounds, loop control), which a wider row
+/// shares among more lanes: 16 measured 10 % faster than 8 on the exact
+/// solve and 20 % on the perturbation series; 32 spills.
+pub const BLOCK: usize = 16;
 
 /// Runs `body` for every block of [`blocks`]`(lanes)` with `first` its first
 /// lane and `W` a const of its width (so `body` can call a `::<W>` kernel).
