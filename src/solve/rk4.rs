@@ -6,7 +6,7 @@
 //! (`|λ|h ≲ 2.8`) is far above the accuracy limit the step rule uses.
 
 use super::schedule::Substep;
-use crate::model::operator::{BLOCK, RowSink, lane_barrier, per_block, row, row_mut};
+use crate::model::operator::{BLOCK, RowSink, per_block, row, row_mut};
 
 /// A second-order system `ü = a(t, u, u̇)` over many lanes, evaluated in
 /// stages: per substep the integrator first readies the three stage times
@@ -49,8 +49,6 @@ pub trait Staged {
 #[derive(Debug, Clone)]
 pub struct Rk4 {
     n: usize,
-    ub: Vec<f64>,
-    vb: Vec<f64>,
     ut: Vec<f64>,
     vt: Vec<f64>,
     ut2: Vec<f64>,
@@ -67,8 +65,6 @@ impl Rk4 {
         let len = n * BLOCK;
         Rk4 {
             n,
-            ub: vec![0.0; len],
-            vb: vec![0.0; len],
             ut: vec![0.0; len],
             vt: vec![0.0; len],
             ut2: vec![0.0; len],
@@ -172,12 +168,9 @@ impl Rk4 {
         u: &mut [f64],
         v: &mut [f64],
     ) {
-        let n = self.n;
-        let m = n * W;
+        let m = self.n * W;
         let half = 0.5 * h;
         let Rk4 {
-            ub,
-            vb,
             ut,
             vt,
             ut2,
@@ -187,9 +180,7 @@ impl Rk4 {
             scratch,
             ..
         } = self;
-        let (ub, vb, ut, vt, ut2, vt2, su, sv) = (
-            &mut ub[..m],
-            &mut vb[..m],
+        let (ut, vt, ut2, vt2, su, sv) = (
             &mut ut[..m],
             &mut vt[..m],
             &mut ut2[..m],
@@ -198,26 +189,24 @@ impl Rk4 {
             &mut sv[..m],
         );
         let scratch = &mut scratch[..sys.scratch_rows() * W];
-        for d in 0..n {
-            lane_barrier();
-            *row_mut::<W>(ub, d, W) = *row::<W>(&u[first..], d, lanes);
-            *row_mut::<W>(vb, d, W) = *row::<W>(&v[first..], d, lanes);
-        }
+        let (u, v) = (&mut u[first..], &mut v[first..]);
         let mut start = Start {
-            x: ub,
-            xd: vb,
+            x: u,
+            xd: v,
+            stride: lanes,
             s: su,
             sd: sv,
             y: ut,
             yd: vt,
             half,
         };
-        sys.accelerations::<W>(0, first, ub, vb, W, scratch, &mut start);
+        sys.accelerations::<W>(0, first, u, v, lanes, scratch, &mut start);
         let (mut cur, mut next) = ((ut, vt), (ut2, vt2));
         for step in [half, h] {
             let mut mid = Middle {
-                x: ub,
-                xd: vb,
+                x: u,
+                xd: v,
+                stride: lanes,
                 vs: cur.1,
                 s: su,
                 sd: sv,
@@ -232,24 +221,22 @@ impl Rk4 {
             vs: cur.1,
             s: su,
             sd: sv,
-            x: ub,
-            xd: vb,
+            x: u,
+            xd: v,
+            stride: lanes,
             sixth: h / 6.0,
         };
         sys.accelerations::<W>(2, first, cur.0, cur.1, W, scratch, &mut finish);
-        for d in 0..n {
-            lane_barrier();
-            *row_mut::<W>(&mut u[first..], d, lanes) = *row::<W>(ub, d, W);
-            *row_mut::<W>(&mut v[first..], d, lanes) = *row::<W>(vb, d, W);
-        }
     }
 }
 
 /// Stage 1's update: `k_1 = (v, a)` starts the sums, the argument of
 /// stage 2 is `(u + h/2·v, v + h/2·a)`.
 struct Start<'a> {
+    /// The state at the step's start (rows of stride `stride`).
     x: &'a [f64],
     xd: &'a [f64],
+    stride: usize,
     s: &'a mut [f64],
     sd: &'a mut [f64],
     y: &'a mut [f64],
@@ -260,7 +247,11 @@ struct Start<'a> {
 impl<const W: usize> RowSink<W> for Start<'_> {
     #[inline(always)]
     fn put(&mut self, d: usize, a: &[f64; W]) {
-        let (a, x, xd) = (*a, *row::<W>(self.x, d, W), *row::<W>(self.xd, d, W));
+        let (a, x, xd) = (
+            *a,
+            *row::<W>(self.x, d, self.stride),
+            *row::<W>(self.xd, d, self.stride),
+        );
         let (mut y, mut yd) = ([0.0; W], [0.0; W]);
         for l in 0..W {
             y[l] = x[l] + self.half * xd[l];
@@ -278,6 +269,7 @@ impl<const W: usize> RowSink<W> for Start<'_> {
 struct Middle<'a> {
     x: &'a [f64],
     xd: &'a [f64],
+    stride: usize,
     /// This stage's argument velocity.
     vs: &'a [f64],
     s: &'a mut [f64],
@@ -290,7 +282,11 @@ struct Middle<'a> {
 impl<const W: usize> RowSink<W> for Middle<'_> {
     #[inline(always)]
     fn put(&mut self, d: usize, a: &[f64; W]) {
-        let (a, x, xd) = (*a, *row::<W>(self.x, d, W), *row::<W>(self.xd, d, W));
+        let (a, x, xd) = (
+            *a,
+            *row::<W>(self.x, d, self.stride),
+            *row::<W>(self.xd, d, self.stride),
+        );
         let vs = *row::<W>(self.vs, d, W);
         let (mut s, mut sd) = (*row::<W>(self.s, d, W), *row::<W>(self.sd, d, W));
         let (mut y, mut yd) = ([0.0; W], [0.0; W]);
@@ -312,8 +308,10 @@ struct Finish<'a> {
     vs: &'a [f64],
     s: &'a [f64],
     sd: &'a [f64],
+    /// The state, advanced in place (rows of stride `stride`).
     x: &'a mut [f64],
     xd: &'a mut [f64],
+    stride: usize,
     sixth: f64,
 }
 
@@ -322,13 +320,16 @@ impl<const W: usize> RowSink<W> for Finish<'_> {
     fn put(&mut self, d: usize, a: &[f64; W]) {
         let (a, vs) = (*a, *row::<W>(self.vs, d, W));
         let (s, sd) = (*row::<W>(self.s, d, W), *row::<W>(self.sd, d, W));
-        let (mut x, mut xd) = (*row::<W>(self.x, d, W), *row::<W>(self.xd, d, W));
+        let (mut x, mut xd) = (
+            *row::<W>(self.x, d, self.stride),
+            *row::<W>(self.xd, d, self.stride),
+        );
         for l in 0..W {
             x[l] += self.sixth * (s[l] + vs[l]);
             xd[l] += self.sixth * (sd[l] + a[l]);
         }
-        *row_mut::<W>(self.x, d, W) = x;
-        *row_mut::<W>(self.xd, d, W) = xd;
+        *row_mut::<W>(self.x, d, self.stride) = x;
+        *row_mut::<W>(self.xd, d, self.stride) = xd;
     }
 }
 
