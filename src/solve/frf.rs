@@ -70,22 +70,61 @@ impl FrfChunk {
 
 /// The track input `r_i(t) = e^{−jω e_i/v} e^{jωt}`, `ṙ_i = jω r_i`, as
 /// real lanes: lane `j` the real part, lane `L + j` the imaginary part.
+/// Complex numbers are kept as separate real and imaginary arrays so that
+/// the per-frequency loops vectorise; the products are `num_complex`'s
+/// (`(a + jb)(c + jd) = (ac − bd) + j(ad + bc)`, in that order), so the
+/// values are those of `Complex64` arithmetic.
 #[derive(Debug, Clone)]
 pub(crate) struct Harmonic {
     omega: Vec<f64>,
     /// `e^{−jω_j e_i/v}` at `[i * L + j]`.
-    lag: Vec<Complex64>,
+    lag: Split,
     pub r: Vec<f64>,
     pub r_dot: Vec<f64>,
-    filled_at: f64,
-    /// `e^{jω_j t}` at `filled_at`.
-    z: Vec<Complex64>,
+    /// The phase generation `r`, `r_dot` were last written at.
+    written: Option<u64>,
+    /// Time of the phase `z`.
+    phase_at: f64,
+    /// Counts changes of `z`, so that a stage buffer can tell whether it
+    /// holds the current phase's input.
+    phase_gen: u64,
+    /// `e^{jω_j t}` at `phase_at`.
+    z: Split,
     /// `e^{jω_j·rot_dt}`: advancing by the usual stage spacing is one
     /// complex multiplication instead of a `sin_cos`.
-    rot: Vec<Complex64>,
+    rot: Split,
     rot_dt: f64,
     /// Rotations since `z` was last computed exactly.
     since_exact: usize,
+}
+
+/// Complex numbers as separate real and imaginary parts.
+#[derive(Debug, Clone)]
+struct Split {
+    re: Vec<f64>,
+    im: Vec<f64>,
+}
+
+impl Split {
+    fn polar(angles: impl Iterator<Item = f64>) -> Self {
+        let (re, im) = angles
+            .map(|a| {
+                let z = Complex64::from_polar(1.0, a);
+                (z.re, z.im)
+            })
+            .unzip();
+        Split { re, im }
+    }
+
+    /// `self *= other`, element by element.
+    fn mul_assign(&mut self, other: &Split) {
+        let zs = self.re.iter_mut().zip(self.im.iter_mut());
+        for ((zr, zi), (&or, &oi)) in zs.zip(other.re.iter().zip(&other.im)) {
+            let (a, b) = (*zr, *zi);
+            *zr = a * or - b * oi;
+            *zi = a * oi + b * or;
+        }
+    }
 }
 
 /// Rotations between exact recomputations of `e^{jωt}` (bounds the drift
@@ -95,70 +134,88 @@ const RESYNC: usize = 64;
 impl Harmonic {
     pub fn new(sys: &System, freqs_hz: &[f64]) -> Self {
         let omega: Vec<f64> = freqs_hz.iter().map(|f| 2.0 * PI * f).collect();
-        let lag = sys
-            .vehicle
-            .wheelsets
-            .iter()
-            .flat_map(|w| {
-                omega
-                    .iter()
-                    .map(move |&om| Complex64::from_polar(1.0, -om * w.offset / sys.speed))
-            })
-            .collect();
+        let lag = Split::polar(
+            sys.vehicle
+                .wheelsets
+                .iter()
+                .flat_map(|w| omega.iter().map(move |&om| -om * w.offset / sys.speed)),
+        );
         let len = sys.n_wheels() * 2 * omega.len();
+        let ones = || Split {
+            re: vec![1.0; freqs_hz.len()],
+            im: vec![0.0; freqs_hz.len()],
+        };
         Harmonic {
             omega,
             lag,
             r: vec![0.0; len],
             r_dot: vec![0.0; len],
-            filled_at: f64::NAN,
-            z: vec![Complex64::new(1.0, 0.0); freqs_hz.len()],
-            rot: vec![Complex64::new(1.0, 0.0); freqs_hz.len()],
+            written: None,
+            phase_at: f64::NAN,
+            phase_gen: 0,
+            z: ones(),
+            rot: ones(),
             rot_dt: f64::NAN,
             since_exact: 0,
         }
     }
 
-    /// Fills `r`, `r_dot` for time `t` (a no-op when already there: the two
+    /// Moves the phase `z` to time `t` (a no-op when already there: the two
     /// RK4 midpoint stages share their time).
-    pub fn fill(&mut self, t: f64) {
-        if t == self.filled_at {
+    fn advance_to(&mut self, t: f64) {
+        if t == self.phase_at {
             return;
         }
-        let dt = t - self.filled_at;
+        let dt = t - self.phase_at;
         if dt.is_nan() || dt <= 0.0 || self.since_exact >= RESYNC {
-            for (z, &om) in self.z.iter_mut().zip(&self.omega) {
-                *z = Complex64::from_polar(1.0, om * t);
-            }
+            self.z = Split::polar(self.omega.iter().map(|&om| om * t));
             self.since_exact = 0;
         } else {
             // Stage spacings repeat up to rounding; a relative 1e-12 mismatch
             // is a phase error of ~1e-13 rad per step, reset every RESYNC steps.
             if self.rot_dt.is_nan() || (dt - self.rot_dt).abs() > 1e-12 * dt {
                 self.rot_dt = dt;
-                for (r, &om) in self.rot.iter_mut().zip(&self.omega) {
-                    *r = Complex64::from_polar(1.0, om * dt);
-                }
+                self.rot = Split::polar(self.omega.iter().map(|&om| om * dt));
             }
-            for (z, r) in self.z.iter_mut().zip(&self.rot) {
-                *z *= r;
-            }
+            self.z.mul_assign(&self.rot);
             self.since_exact += 1;
         }
+        self.phase_at = t;
+        self.phase_gen += 1;
+    }
+
+    /// Writes the track input of the current phase into `r`, `r_dot`
+    /// (layout of [`Self::r`]).
+    fn write(&self, r: &mut [f64], r_dot: &mut [f64]) {
         let l = self.omega.len();
-        let wheels = self.lag.len() / l.max(1);
-        for i in 0..wheels {
-            let base = i * 2 * l;
-            for (j, (&om, z)) in self.omega.iter().zip(&self.z).enumerate() {
-                let r = self.lag[i * l + j] * z;
-                self.r[base + j] = r.re;
-                self.r[base + l + j] = r.im;
+        let rows = r.chunks_exact_mut(2 * l).zip(r_dot.chunks_exact_mut(2 * l));
+        for (i, (r, rd)) in rows.enumerate() {
+            let (lr, li) = (&self.lag.re[i * l..][..l], &self.lag.im[i * l..][..l]);
+            let (r_re, r_im) = r.split_at_mut(l);
+            let (rd_re, rd_im) = rd.split_at_mut(l);
+            for j in 0..l {
+                let (zr, zi) = (self.z.re[j], self.z.im[j]);
+                let (re, im) = (lr[j] * zr - li[j] * zi, lr[j] * zi + li[j] * zr);
+                let om = self.omega[j];
+                r_re[j] = re;
+                r_im[j] = im;
                 // ṙ = jω r
-                self.r_dot[base + j] = -om * r.im;
-                self.r_dot[base + l + j] = om * r.re;
+                rd_re[j] = -om * im;
+                rd_im[j] = om * re;
             }
         }
-        self.filled_at = t;
+    }
+
+    /// Fills `r`, `r_dot` for time `t`.
+    pub fn fill(&mut self, t: f64) {
+        self.advance_to(t);
+        if self.written == Some(self.phase_gen) {
+            return;
+        }
+        let (mut r, mut r_dot) = (std::mem::take(&mut self.r), std::mem::take(&mut self.r_dot));
+        self.write(&mut r, &mut r_dot);
+        (self.r, self.r_dot) = (r, r_dot);
+        self.written = Some(self.phase_gen);
     }
 
     pub fn excitation(&self) -> Excitation<'_> {
@@ -170,10 +227,14 @@ impl Harmonic {
         }
     }
 
-    /// Copies the current track input into `stage`.
-    pub fn store(&self, stage: &mut StageInput) {
-        stage.r.copy_from_slice(&self.r);
-        stage.r_dot.copy_from_slice(&self.r_dot);
+    /// Writes the track input at time `t` into `stage` (unless it already
+    /// holds this phase's).
+    pub fn fill_stage(&mut self, t: f64, stage: &mut StageInput) {
+        self.advance_to(t);
+        if stage.phase_gen != Some(self.phase_gen) {
+            self.write(&mut stage.r, &mut stage.r_dot);
+            stage.phase_gen = Some(self.phase_gen);
+        }
     }
 }
 
@@ -182,6 +243,8 @@ impl Harmonic {
 pub(crate) struct StageInput {
     pub r: Vec<f64>,
     pub r_dot: Vec<f64>,
+    /// The [`Harmonic`] phase generation the values belong to.
+    phase_gen: Option<u64>,
 }
 
 impl StageInput {
@@ -189,6 +252,7 @@ impl StageInput {
         StageInput {
             r: vec![0.0; len],
             r_dot: vec![0.0; len],
+            phase_gen: None,
         }
     }
 
@@ -246,8 +310,11 @@ impl HarmonicStages {
     /// Readies stage `k` at time `t` (see [`Staged::prepare`]).
     pub fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
         sys.configure(t, side, &mut self.cfg[k]);
-        self.harmonic.fill(t);
-        self.harmonic.store(&mut self.input[k]);
+        if k == 0 {
+            // The last stage of the previous step was at this time.
+            self.input.swap(0, 2);
+        }
+        self.harmonic.fill_stage(t, &mut self.input[k]);
     }
 
     /// Configuration and track input of prepared stage `k`.
