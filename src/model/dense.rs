@@ -104,7 +104,7 @@ mod tests {
                 static_loads: true,
             };
             let mut a = vec![0.0; n * lanes];
-            s.accelerations(&cfg, &u, &v, exc, lanes, &mut a, None);
+            s.accelerations(&cfg, &u, &v, exc, lanes, &mut a, None, &mut Vec::new());
 
             let m = s.mass_matrix();
             let (c, k) = s.operator_matrices(&cfg);
@@ -139,7 +139,6 @@ mod tests {
     /// output path are the same arithmetic in the same order: same bits.
     #[test]
     fn gathered_rows_equal_the_scatter_bit_for_bit() {
-        use crate::model::operator::{StoreRows, row};
         let s = paper_system();
         let n = s.n_dofs();
         let w = BLOCK;
@@ -164,21 +163,14 @@ mod tests {
                 static_loads,
             };
             let (mut a, mut f) = (vec![0.0; n * w], vec![0.0; s.n_wheels() * w]);
-            s.accelerations(&cfg, &u, &v, exc, w, &mut a, Some(&mut f));
-            let mut b = vec![0.0; n * w];
-            let mut scratch = vec![0.0; s.scratch_rows() * w];
-            let mut store = StoreRows::new(&mut b, w);
-            s.accelerations_rows::<BLOCK>(&cfg, &u, &v, w, exc, 0, &mut scratch, &mut store);
+            let fs = Some((&mut f[..], w));
+            s.accelerations_block::<BLOCK>(&cfg, &u, &v, w, exc, 0, &mut a, w, fs);
+            let (mut b, mut g) = (vec![0.0; n * w], vec![0.0; s.n_wheels() * w]);
+            let mut scratch = Vec::new();
+            s.accelerations(&cfg, &u, &v, exc, w, &mut b, Some(&mut g), &mut scratch);
             let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a), bits(&b), "t = {t}");
-            let forces = &scratch[s.elements().len() * w..];
-            for i in 0..s.n_wheels() {
-                assert_eq!(
-                    bits(row::<BLOCK>(forces, i, w)),
-                    bits(row::<BLOCK>(&f, i, w)),
-                    "t = {t}, wheel {i}"
-                );
-            }
+            assert_eq!(bits(&f), bits(&g), "t = {t}");
         }
     }
 

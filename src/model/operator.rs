@@ -77,18 +77,31 @@ impl Excitation<'static> {
 }
 
 impl Configuration {
-    /// Rebuilds the per-mode view `loads` from `wheels`.
+    /// Rebuilds the per-mode view `loads` from `wheels` (a counting sort by
+    /// mode, which keeps wheel order within each mode).
     fn index_loads(&mut self) {
-        self.loads.clear();
-        for m in 0..self.load_start.len() - 1 {
-            self.load_start[m] = self.loads.len();
-            for (i, w) in self.wheels.iter().enumerate() {
-                if (w.first_mode..w.first_mode + w.len).contains(&m) {
-                    self.loads.push((i, w.g[m - w.first_mode]));
-                }
+        self.load_start.fill(0);
+        for w in &self.wheels {
+            for m in w.first_mode..w.first_mode + w.len {
+                self.load_start[m + 1] += 1;
             }
         }
-        *self.load_start.last_mut().expect("one past the last mode") = self.loads.len();
+        for m in 1..self.load_start.len() {
+            self.load_start[m] += self.load_start[m - 1];
+        }
+        let total = *self.load_start.last().expect("one past the last mode");
+        self.loads.resize(total, (0, 0.0));
+        // Fill each mode's slots from its end, walking the wheels backwards:
+        // afterwards `load_start[m + 1]` holds the start of mode m.
+        for (i, w) in self.wheels.iter().enumerate().rev() {
+            for k in (0..w.len).rev() {
+                let end = &mut self.load_start[w.first_mode + k + 1];
+                *end -= 1;
+                self.loads[*end] = (i, w.g[k]);
+            }
+        }
+        self.load_start.rotate_left(1);
+        *self.load_start.last_mut().expect("one past the last mode") = total;
     }
 
     /// Mode `m`'s wheels `(i, φ_m(x_i))`, in wheel order.
@@ -480,7 +493,10 @@ impl System {
     }
 
     /// Accelerations of the full time-varying system on one block:
-    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`.
+    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, by scattering each element's and
+    /// wheel's forces: the reference [`Self::accelerations_rows`] is tested
+    /// against bit for bit.
+    #[cfg(test)]
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn accelerations_block<const W: usize>(
@@ -540,7 +556,9 @@ impl System {
 
     /// Accelerations of the full time-varying system for every lane:
     /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`; with `forces`, the dynamic
-    /// contact forces at `forces[i * lanes + l]`. Compiled for AVX-512 or
+    /// contact forces at `forces[i * lanes + l]`. The kernel of the RK4
+    /// stages ([`Self::accelerations_rows`]); `scratch` is its work space,
+    /// sized here once and reused by later calls. Compiled for AVX-512 or
     /// AVX2 when the CPU has them (same roundings: no FMA).
     #[allow(clippy::too_many_arguments)]
     pub fn accelerations(
@@ -552,19 +570,24 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU has just been checked to support AVX-512F.
-                return unsafe { self.accelerations_avx512(cfg, u, v, exc, lanes, a, forces) };
+                return unsafe {
+                    self.accelerations_avx512(cfg, u, v, exc, lanes, a, forces, scratch)
+                };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has just been checked to support AVX2.
-                return unsafe { self.accelerations_avx2(cfg, u, v, exc, lanes, a, forces) };
+                return unsafe {
+                    self.accelerations_avx2(cfg, u, v, exc, lanes, a, forces, scratch)
+                };
             }
         }
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces);
+        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -579,8 +602,9 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces);
+        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -595,8 +619,9 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces);
+        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -610,11 +635,21 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         mut forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
+        let rows = self.scratch_rows();
+        scratch.resize(rows * BLOCK, 0.0);
+        let ne = self.elements.len();
         per_block!(lanes, |first, W| {
-            let (u, v, o) = (&u[first..], &v[first..], &mut a[first..]);
-            let f = forces.as_deref_mut().map(|f| (&mut f[first..], lanes));
-            self.accelerations_block::<W>(cfg, u, v, lanes, exc, first, o, lanes, f)
+            let (u, v) = (&u[first..], &v[first..]);
+            let s = &mut scratch[..rows * W];
+            let mut store = StoreRows::new(&mut a[first..], lanes);
+            self.accelerations_rows::<W>(cfg, u, v, lanes, exc, first, s, &mut store);
+            if let Some(f) = forces.as_deref_mut() {
+                for i in 0..self.n_wheels() {
+                    *row_mut::<W>(&mut f[first..], i, lanes) = *row::<W>(&s[ne * W..], i, W);
+                }
+            }
         });
     }
 

@@ -376,6 +376,7 @@ pub fn solve_exact(
     let (mut u, mut v) = initial_state(sys, freqs_hz);
     let mut a = vec![0.0; n * lanes];
     let mut forces = vec![0.0; sys.n_wheels() * lanes];
+    let mut kernel_scratch = Vec::new();
     let mut row = vec![0.0; lanes];
     march(
         &mut exact,
@@ -395,6 +396,7 @@ pub fn solve_exact(
                 lanes,
                 &mut a,
                 Some(&mut forces),
+                &mut kernel_scratch,
             );
             for (o, obs) in observables.iter().enumerate() {
                 obs.evaluate(ex.sys, u, v, &a, &forces, lanes, false, &mut row);

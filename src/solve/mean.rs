@@ -71,6 +71,7 @@ pub fn solve_mean(sys: &System, schedule: &Schedule, observables: &[Observable])
     let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
     let mut a = vec![0.0; n];
     let mut forces = vec![0.0; sys.n_wheels()];
+    let mut kernel_scratch = Vec::new();
     let mut one = [0.0];
     march(&mut ms, schedule, 1, &mut u, &mut v, |k, m, u, v| {
         let t = schedule.grid.time(k);
@@ -83,6 +84,7 @@ pub fn solve_mean(sys: &System, schedule: &Schedule, observables: &[Observable])
             1,
             &mut a,
             Some(&mut forces),
+            &mut kernel_scratch,
         );
         for (o, obs) in observables.iter().enumerate() {
             obs.evaluate(m.sys, u, v, &a, &forces, 1, true, &mut one);

@@ -209,6 +209,7 @@ pub fn simulate_profiles<P: LaneProfile>(
     let mut values = vec![0.0; observables.len() * times * lanes];
     let mut a = vec![0.0; n * lanes];
     let mut forces = vec![0.0; nw * lanes];
+    let mut kernel_scratch = Vec::new();
     let mut row = vec![0.0; lanes];
     march(&mut mc, schedule, lanes, &mut u, &mut v, |k, m, u, v| {
         let t = schedule.grid.time(k);
@@ -223,6 +224,7 @@ pub fn simulate_profiles<P: LaneProfile>(
             lanes,
             &mut a,
             Some(&mut forces),
+            &mut kernel_scratch,
         );
         for (o, obs) in observables.iter().enumerate() {
             obs.evaluate(m.sys, u, v, &a, &forces, lanes, true, &mut row);
