@@ -6,15 +6,19 @@
 //! the two parts never mix), or one Monte Carlo sample. Inner loops run over
 //! lanes with unit stride so that they vectorise.
 //!
-//! The kernel works on blocks of `W` lanes (a const generic: 8 in the hot
-//! loops, 1 for a remainder) read from strided rows — row `d` of a block
-//! starting at lane `first` is `x[d * stride + first ..][..W]` — so that an
-//! integrator can keep a block's stage values in a small contiguous buffer
-//! (stride `W`) while the state stays in the chunk's layout (stride
+//! The kernel works on blocks of `W` lanes (a const generic: [`BLOCK`] in
+//! the hot loops, 1 for a remainder) read from strided rows — row `d` of a
+//! block starting at lane `first` is `x[d * stride + first ..][..W]` — so
+//! that an integrator can keep a block's stage values in a small contiguous
+//! buffer (stride `W`) while the state stays in the chunk's layout (stride
 //! `lanes`). Every lane sees the same arithmetic in the same order whatever
 //! `W` or the stride, so results do not depend on the blocking. The
-//! `*_block` functions are `#[inline(always)]`: an integrator compiled for a
-//! wider instruction set (AVX2, AVX-512) gets them in its own code.
+//! `*_block` / `*_rows` functions are `#[inline(always)]`: an integrator
+//! compiled for a wider instruction set (AVX2, AVX-512) gets them in its
+//! own code. The RK4 stages use the gathered form
+//! ([`System::accelerations_rows`]); the scattering `*_block` functions
+//! remain for the contact forces of the perturbation's outputs and as the
+//! reference the gathered rows are tested against.
 //!
 //! Nothing here allocates: a [`Configuration`] is made once per solve and
 //! updated in place.
