@@ -72,7 +72,7 @@ impl System {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Excitation, testing::paper_system};
+    use super::super::{BLOCK, Excitation, testing::paper_system};
     use super::*;
 
     /// The lane kernel and the dense matrices are two independent readings of
@@ -82,7 +82,7 @@ mod tests {
     fn kernel_matches_dense_operator() {
         let s = paper_system();
         let n = s.n_dofs();
-        let lanes = 11; // one block of 8 and three single lanes
+        let lanes = BLOCK + 3; // one full block and three single lanes
         let mut cfg = s.new_configuration();
         for t in [0.0, 0.2, 0.61, 1.2, 1.7] {
             s.configure(t, t + 1e-6, &mut cfg);
@@ -104,7 +104,7 @@ mod tests {
                 static_loads: true,
             };
             let mut a = vec![0.0; n * lanes];
-            s.accelerations(&cfg, &u, &v, exc, lanes, &mut a, None);
+            s.accelerations(&cfg, &u, &v, exc, lanes, &mut a, None, &mut Vec::new());
 
             let m = s.mass_matrix();
             let (c, k) = s.operator_matrices(&cfg);
@@ -132,6 +132,45 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// The gathered rows of the RK4 kernel and the scattered forces of the
+    /// output path are the same arithmetic in the same order: same bits.
+    #[test]
+    fn gathered_rows_equal_the_scatter_bit_for_bit() {
+        let s = paper_system();
+        let n = s.n_dofs();
+        let w = BLOCK;
+        let mut cfg = s.new_configuration();
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (t, static_loads) in [(0.0, false), (0.2, true), (0.61, false), (1.7, true)] {
+            s.configure(t, t + 1e-6, &mut cfg);
+            let u: Vec<f64> = (0..n * w).map(|_| rnd() * 1e-3).collect();
+            let v: Vec<f64> = (0..n * w).map(|_| rnd() * 1e-2).collect();
+            let r: Vec<f64> = (0..s.n_wheels() * w).map(|_| rnd() * 1e-3).collect();
+            let rd: Vec<f64> = (0..s.n_wheels() * w).map(|_| rnd() * 1e-2).collect();
+            let exc = Excitation {
+                r: Some(&r),
+                r_dot: Some(&rd),
+                stride: w,
+                static_loads,
+            };
+            let (mut a, mut f) = (vec![0.0; n * w], vec![0.0; s.n_wheels() * w]);
+            let fs = Some((&mut f[..], w));
+            s.accelerations_block::<BLOCK>(&cfg, &u, &v, w, exc, 0, &mut a, w, fs);
+            let (mut b, mut g) = (vec![0.0; n * w], vec![0.0; s.n_wheels() * w]);
+            let mut scratch = Vec::new();
+            s.accelerations(&cfg, &u, &v, exc, w, &mut b, Some(&mut g), &mut scratch);
+            let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "t = {t}");
+            assert_eq!(bits(&f), bits(&g), "t = {t}");
         }
     }
 

@@ -6,26 +6,35 @@
 //! the two parts never mix), or one Monte Carlo sample. Inner loops run over
 //! lanes with unit stride so that they vectorise.
 //!
-//! The kernel works on blocks of `W` lanes (a const generic: 8 in the hot
-//! loops, 1 for a remainder) read from strided rows — row `d` of a block
-//! starting at lane `first` is `x[d * stride + first ..][..W]` — so that an
-//! integrator can keep a block's stage values in a small contiguous buffer
-//! (stride `W`) while the state stays in the chunk's layout (stride
+//! The kernel works on blocks of `W` lanes (a const generic: [`BLOCK`] in
+//! the hot loops, 1 for a remainder) read from strided rows — row `d` of a
+//! block starting at lane `first` is `x[d * stride + first ..][..W]` — so
+//! that an integrator can keep a block's stage values in a small contiguous
+//! buffer (stride `W`) while the state stays in the chunk's layout (stride
 //! `lanes`). Every lane sees the same arithmetic in the same order whatever
 //! `W` or the stride, so results do not depend on the blocking. The
-//! `*_block` functions are `#[inline(always)]`: an integrator compiled for a
-//! wider instruction set (AVX2, AVX-512) gets them in its own code.
+//! `*_block` / `*_rows` functions are `#[inline(always)]`: an integrator
+//! compiled for a wider instruction set (AVX2, AVX-512) gets them in its
+//! own code. The RK4 stages use the gathered form
+//! ([`System::accelerations_rows`]); the scattering `*_block` functions
+//! remain for the contact forces of the perturbation's outputs and as the
+//! reference the gathered rows are tested against.
 //!
 //! Nothing here allocates: a [`Configuration`] is made once per solve and
 //! updated in place.
 
 use super::System;
+use super::elements::ElementTable;
 
 /// The time-dependent part of the operator: which modes each wheel touches
 /// and their shapes `g_i = φ(x_i)`, slopes `g'_i = φ'(x_i)` there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Configuration {
     pub wheels: Vec<WheelContact>,
+    /// The same contacts seen from the modes: mode `m`'s wheels and their
+    /// `φ_m(x_i)`, `loads[load_start[m]..load_start[m + 1]]` in wheel order.
+    loads: Vec<(usize, f64)>,
+    load_start: Vec<usize>,
 }
 
 /// The modes under one wheel (those of the span it is on; none off the bridge).
@@ -71,6 +80,41 @@ impl Excitation<'static> {
     };
 }
 
+impl Configuration {
+    /// Rebuilds the per-mode view `loads` from `wheels` (a counting sort by
+    /// mode, which keeps wheel order within each mode).
+    fn index_loads(&mut self) {
+        self.load_start.fill(0);
+        for w in &self.wheels {
+            for m in w.first_mode..w.first_mode + w.len {
+                self.load_start[m + 1] += 1;
+            }
+        }
+        for m in 1..self.load_start.len() {
+            self.load_start[m] += self.load_start[m - 1];
+        }
+        let total = *self.load_start.last().expect("one past the last mode");
+        self.loads.resize(total, (0, 0.0));
+        // Fill each mode's slots from its end, walking the wheels backwards:
+        // afterwards `load_start[m + 1]` holds the start of mode m.
+        for (i, w) in self.wheels.iter().enumerate().rev() {
+            for k in (0..w.len).rev() {
+                let end = &mut self.load_start[w.first_mode + k + 1];
+                *end -= 1;
+                self.loads[*end] = (i, w.g[k]);
+            }
+        }
+        self.load_start.rotate_left(1);
+        *self.load_start.last_mut().expect("one past the last mode") = total;
+    }
+
+    /// Mode `m`'s wheels `(i, φ_m(x_i))`, in wheel order.
+    #[inline(always)]
+    pub(crate) fn loads_on(&self, m: usize) -> &[(usize, f64)] {
+        &self.loads[self.load_start[m]..self.load_start[m + 1]]
+    }
+}
+
 impl System {
     /// A configuration sized for this system (every wheel off the bridge).
     pub fn new_configuration(&self) -> Configuration {
@@ -84,6 +128,8 @@ impl System {
                     gp: vec![0.0; n],
                 })
                 .collect(),
+            loads: Vec::with_capacity(self.n_wheels() * n),
+            load_start: vec![0; self.bridge.n_modes() + 1],
         }
     }
 
@@ -102,6 +148,159 @@ impl System {
                     self.bridge.shapes_on(span, x, g, gp);
                 }
                 None => w.len = 0,
+            }
+        }
+        cfg.index_loads();
+    }
+
+    /// Rows (of one block) of scratch space [`Self::accelerations_rows`]
+    /// needs: the element forces, then the contact forces.
+    pub fn scratch_rows(&self) -> usize {
+        self.elements.len() + self.n_wheels()
+    }
+
+    /// Accelerations of the full time-varying system on one block,
+    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, handed to `sink.put(d, a_d)` row by
+    /// row in DOF order (each row once, already scaled by `1/M_dd`).
+    ///
+    /// The forces are gathered per DOF rather than scattered per element
+    /// and wheel, so each row is formed in registers and leaves once (the
+    /// caller can fold it straight into its own update): first the element
+    /// forces and the contact forces `F_i` of every wheel into `scratch`
+    /// ([`Self::scratch_rows`] rows of stride `W`), then per vehicle DOF
+    /// `0 − Σ b·f_e − F_i`, per mode `0 − (k q + c q̇) + Σ_i φ(x_i)(F_i +
+    /// P_i)`. Per lane these are the operations of the scatter
+    /// ([`Self::accelerations_block`]) in the same order: the same bits.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn accelerations_rows<const W: usize>(
+        &self,
+        cfg: &Configuration,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        exc: Excitation<'_>,
+        first: usize,
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
+    ) {
+        let (ef, cf) = scratch.split_at_mut(self.elements.len() * W);
+        self.elements.forces_block::<W>(u, v, s_in, ef);
+        self.contact_rows_block::<W>(cfg, u, v, s_in, exc, first, cf);
+        let im = self.inv_mass();
+        for (d, &wheel) in self.elements.wheels_of_dofs().iter().enumerate() {
+            let mut t = self.elements.gather_block::<W>(d, ef);
+            if let Some(i) = wheel {
+                let f = row::<W>(cf, i, W);
+                for l in 0..W {
+                    t[l] -= f[l];
+                }
+            }
+            sink.put(d, &scaled(&t, im[d]));
+        }
+        let nv = self.vehicle.n_dofs();
+        for (m, mode) in self.bridge.modes.iter().enumerate() {
+            lane_barrier();
+            let (x, xd) = (*row::<W>(u, nv + m, s_in), *row::<W>(v, nv + m, s_in));
+            let mut t = [0.0; W];
+            for l in 0..W {
+                t[l] -= mode.stiffness * x[l] + mode.damping * xd[l];
+            }
+            for &(i, g) in cfg.loads_on(m) {
+                lane_barrier();
+                let f = row::<W>(cf, i, W);
+                if exc.static_loads {
+                    let p = self.static_loads[i];
+                    for l in 0..W {
+                        t[l] += g * (f[l] + p);
+                    }
+                } else {
+                    for l in 0..W {
+                        t[l] += g * f[l];
+                    }
+                }
+            }
+            sink.put(nv + m, &scaled(&t, im[nv + m]));
+        }
+    }
+
+    /// The vehicle's elements in the kernel's flat form.
+    pub(crate) fn elements(&self) -> &ElementTable {
+        &self.elements
+    }
+
+    /// The track input of every wheel, `k_c r_i + c_c ṙ_i`, on one block
+    /// into row `i` of `f` (stride `W`); zero rows for smooth track.
+    #[inline(always)]
+    pub(crate) fn track_rows_block<const W: usize>(
+        &self,
+        exc: Excitation<'_>,
+        first: usize,
+        f: &mut [f64],
+    ) {
+        for i in 0..self.n_wheels() {
+            lane_barrier();
+            let o = row_mut::<W>(f, i, W);
+            let (Some(r), Some(rd)) = (exc.r, exc.r_dot) else {
+                *o = [0.0; W];
+                continue;
+            };
+            let (kc, cc) = (self.contacts[i].stiffness, self.contacts[i].damping);
+            let ri = *row::<W>(&r[first..], i, exc.stride);
+            let rdi = *row::<W>(&rd[first..], i, exc.stride);
+            for l in 0..W {
+                o[l] = kc * ri[l] + cc * rdi[l];
+            }
+        }
+    }
+
+    /// The dynamic contact force `F_i = k_c δ_i + c_c δ̇_i` of every wheel on
+    /// one block into row `i` of `f` (stride `W`), `δ`, `δ̇` as in
+    /// [`Self::contact_forces_block`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn contact_rows_block<const W: usize>(
+        &self,
+        cfg: &Configuration,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        exc: Excitation<'_>,
+        first: usize,
+        f: &mut [f64],
+    ) {
+        let speed = self.speed;
+        let nv = self.vehicle.n_dofs();
+        for (i, (w, wheel)) in cfg.wheels.iter().zip(&self.vehicle.wheelsets).enumerate() {
+            lane_barrier();
+            let (kc, cc) = (self.contacts[i].stiffness, self.contacts[i].damping);
+            let mut delta = *row::<W>(u, wheel.dof, s_in);
+            let mut delta_dot = *row::<W>(v, wheel.dof, s_in);
+            for k in 0..w.len {
+                lane_barrier();
+                let q = nv + w.first_mode + k;
+                let (g, gp) = (w.g[k], speed * w.gp[k]);
+                let (uq, vq) = (*row::<W>(u, q, s_in), *row::<W>(v, q, s_in));
+                for l in 0..W {
+                    delta[l] -= g * uq[l];
+                    delta_dot[l] -= g * vq[l] + gp * uq[l];
+                }
+            }
+            if let Some(r) = exc.r {
+                let r = *row::<W>(&r[first..], i, exc.stride);
+                for l in 0..W {
+                    delta[l] -= r[l];
+                }
+            }
+            if let Some(rd) = exc.r_dot {
+                let rd = *row::<W>(&rd[first..], i, exc.stride);
+                for l in 0..W {
+                    delta_dot[l] -= rd[l];
+                }
+            }
+            let o = row_mut::<W>(f, i, W);
+            for l in 0..W {
+                o[l] = kc * delta[l] + cc * delta_dot[l];
             }
         }
     }
@@ -298,7 +497,10 @@ impl System {
     }
 
     /// Accelerations of the full time-varying system on one block:
-    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`.
+    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, by scattering each element's and
+    /// wheel's forces: the reference [`Self::accelerations_rows`] is tested
+    /// against bit for bit.
+    #[cfg(test)]
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn accelerations_block<const W: usize>(
@@ -358,7 +560,9 @@ impl System {
 
     /// Accelerations of the full time-varying system for every lane:
     /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`; with `forces`, the dynamic
-    /// contact forces at `forces[i * lanes + l]`. Compiled for AVX-512 or
+    /// contact forces at `forces[i * lanes + l]`. The kernel of the RK4
+    /// stages ([`Self::accelerations_rows`]); `scratch` is its work space,
+    /// sized here once and reused by later calls. Compiled for AVX-512 or
     /// AVX2 when the CPU has them (same roundings: no FMA).
     #[allow(clippy::too_many_arguments)]
     pub fn accelerations(
@@ -370,19 +574,24 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU has just been checked to support AVX-512F.
-                return unsafe { self.accelerations_avx512(cfg, u, v, exc, lanes, a, forces) };
+                return unsafe {
+                    self.accelerations_avx512(cfg, u, v, exc, lanes, a, forces, scratch)
+                };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU has just been checked to support AVX2.
-                return unsafe { self.accelerations_avx2(cfg, u, v, exc, lanes, a, forces) };
+                return unsafe {
+                    self.accelerations_avx2(cfg, u, v, exc, lanes, a, forces, scratch)
+                };
             }
         }
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces);
+        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -397,8 +606,9 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces);
+        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -413,8 +623,9 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces);
+        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -428,11 +639,21 @@ impl System {
         lanes: usize,
         a: &mut [f64],
         mut forces: Option<&mut [f64]>,
+        scratch: &mut Vec<f64>,
     ) {
+        let rows = self.scratch_rows();
+        scratch.resize(rows * BLOCK, 0.0);
+        let ne = self.elements.len();
         per_block!(lanes, |first, W| {
-            let (u, v, o) = (&u[first..], &v[first..], &mut a[first..]);
-            let f = forces.as_deref_mut().map(|f| (&mut f[first..], lanes));
-            self.accelerations_block::<W>(cfg, u, v, lanes, exc, first, o, lanes, f)
+            let (u, v) = (&u[first..], &v[first..]);
+            let s = &mut scratch[..rows * W];
+            let mut store = StoreRows::new(&mut a[first..], lanes);
+            self.accelerations_rows::<W>(cfg, u, v, lanes, exc, first, s, &mut store);
+            if let Some(f) = forces.as_deref_mut() {
+                for i in 0..self.n_wheels() {
+                    *row_mut::<W>(&mut f[first..], i, lanes) = *row::<W>(&s[ne * W..], i, W);
+                }
+            }
         });
     }
 
@@ -451,8 +672,48 @@ impl System {
     }
 }
 
-/// Lanes per block in the hot loops: one AVX-512 register of `f64`, two AVX2 ones.
-pub const BLOCK: usize = 8;
+/// `t·s` lane by lane (a row of generalised forces into accelerations).
+#[inline(always)]
+pub(crate) fn scaled<const W: usize>(t: &[f64; W], s: f64) -> [f64; W] {
+    let mut r = [0.0; W];
+    for l in 0..W {
+        r[l] = t[l] * s;
+    }
+    r
+}
+
+/// Takes the rows of a block's accelerations as they are formed.
+pub trait RowSink<const W: usize> {
+    /// Row `d` (DOF `d`'s `W` lanes).
+    fn put(&mut self, d: usize, a: &[f64; W]);
+}
+
+/// A [`RowSink`] that stores rows into a strided lane array.
+pub(crate) struct StoreRows<'a> {
+    out: &'a mut [f64],
+    stride: usize,
+}
+
+impl<'a> StoreRows<'a> {
+    /// Row `d` goes to `out[d * stride..][..W]`.
+    pub fn new(out: &'a mut [f64], stride: usize) -> Self {
+        StoreRows { out, stride }
+    }
+}
+
+impl<const W: usize> RowSink<W> for StoreRows<'_> {
+    #[inline(always)]
+    fn put(&mut self, d: usize, a: &[f64; W]) {
+        *row_mut::<W>(self.out, d, self.stride) = *a;
+    }
+}
+
+/// Lanes per block in the hot loops: two AVX-512 registers of `f64`, four
+/// AVX2 ones. With rows gathered in registers the kernel is bound by its
+/// per-row bookkeeping (indices, bounds, loop control), which a wider row
+/// shares among more lanes: 16 measured 10 % faster than 8 on the exact
+/// solve and 20 % on the perturbation series; 32 spills.
+pub const BLOCK: usize = 16;
 
 /// Runs `body` for every block of [`blocks`]`(lanes)` with `first` its first
 /// lane and `W` a const of its width (so `body` can call a `::<W>` kernel).
