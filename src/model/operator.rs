@@ -308,7 +308,9 @@ impl System {
     /// `out −= C_0 u̇ + K_0 u` on one block: suspension elements and the
     /// bridge's modal dampers and springs (the time-invariant part). Each
     /// element's elongation and rate are formed lane by lane, turned into its
-    /// force `k·Bu + c·Bu̇` and scattered back with `−Bᵀ`.
+    /// force `k·Bu + c·Bu̇` and scattered back with `−Bᵀ`. The reference the
+    /// gathered rows are tested against.
+    #[cfg(test)]
     #[inline(always)]
     pub(crate) fn internal_forces_block<const W: usize>(
         &self,
@@ -444,45 +446,9 @@ impl System {
         }
     }
 
-    /// The track input alone on one block, `Σ_i Ψ_i (k_c r_i + c_c ṙ_i)`:
-    /// the wheel gets `+(k_c r + c_c ṙ)`, each touched mode `−g_n (k_c r + c_c ṙ)`.
-    #[inline(always)]
-    pub(crate) fn track_input_block<const W: usize>(
-        &self,
-        cfg: &Configuration,
-        exc: Excitation<'_>,
-        first: usize,
-        out: &mut [f64],
-        s_out: usize,
-    ) {
-        let nv = self.vehicle.n_dofs();
-        let (Some(r), Some(rd)) = (exc.r, exc.r_dot) else {
-            return;
-        };
-        for (i, (w, wheel)) in cfg.wheels.iter().zip(&self.vehicle.wheelsets).enumerate() {
-            let (kc, cc) = (self.contacts[i].stiffness, self.contacts[i].damping);
-            let ri = *row::<W>(&r[first..], i, exc.stride);
-            let rdi = *row::<W>(&rd[first..], i, exc.stride);
-            let o = row_mut::<W>(out, wheel.dof, s_out);
-            let mut t = *o;
-            for l in 0..W {
-                t[l] += kc * ri[l] + cc * rdi[l];
-            }
-            *o = t;
-            for k in 0..w.len {
-                lane_barrier();
-                let g = w.g[k];
-                let o = row_mut::<W>(out, nv + w.first_mode + k, s_out);
-                let mut t = *o;
-                for l in 0..W {
-                    t[l] -= g * (kc * ri[l] + cc * rdi[l]);
-                }
-                *o = t;
-            }
-        }
-    }
-
-    /// `a[d] *= 1/M_dd` on one block: generalised forces into accelerations.
+    /// `a[d] *= 1/M_dd` on one block: generalised forces into accelerations
+    /// (the scattering reference).
+    #[cfg(test)]
     #[inline(always)]
     pub(crate) fn inverse_mass_block<const W: usize>(&self, a: &mut [f64], s: usize) {
         for (d, &im) in self.inv_mass().iter().enumerate() {
@@ -524,14 +490,6 @@ impl System {
         self.inverse_mass_block::<W>(a, s_out);
     }
 
-    /// `out −= C_0 u̇ + K_0 u` for every lane (see [`Self::internal_forces_block`]).
-    pub fn add_internal_forces(&self, u: &[f64], v: &[f64], lanes: usize, out: &mut [f64]) {
-        per_block!(lanes, |first, W| {
-            let (u, v, o) = (&u[first..], &v[first..], &mut out[first..]);
-            self.internal_forces_block::<W>(u, v, lanes, o, lanes)
-        });
-    }
-
     /// Adds the contact forces for every lane (see
     /// [`Self::contact_forces_block`]); with `forces`, `F` at `forces[i * lanes + l]`.
     #[allow(clippy::too_many_arguments)]
@@ -550,12 +508,6 @@ impl System {
             let f = forces.as_deref_mut().map(|f| (&mut f[first..], lanes));
             self.contact_forces_block::<W>(cfg, u, v, lanes, exc, first, o, lanes, f)
         });
-    }
-
-    /// `a[d] *= 1/M_dd` for every lane.
-    pub fn apply_inverse_mass(&self, lanes: usize, a: &mut [f64]) {
-        per_block!(lanes, |first, W| self
-            .inverse_mass_block::<W>(&mut a[first..], lanes));
     }
 
     /// Accelerations of the full time-varying system for every lane:
@@ -657,19 +609,6 @@ impl System {
         });
     }
 
-    /// Adds the track input alone for every lane (see [`Self::track_input_block`]).
-    pub fn add_track_input(
-        &self,
-        cfg: &Configuration,
-        exc: Excitation<'_>,
-        lanes: usize,
-        out: &mut [f64],
-    ) {
-        per_block!(lanes, |first, W| {
-            let o = &mut out[first..];
-            self.track_input_block::<W>(cfg, exc, first, o, lanes)
-        });
-    }
 }
 
 /// `t·s` lane by lane (a row of generalised forces into accelerations).
