@@ -16,7 +16,7 @@
 //! `*_block` / `*_rows` functions are `#[inline(always)]`: an integrator
 //! compiled for a wider instruction set (AVX2, AVX-512) gets them in its
 //! own code. The RK4 stages use the gathered form
-//! ([`System::accelerations_rows`]); the scattering `*_block` functions
+//! (`System::accelerations_rows`); the scattering `*_block` functions
 //! remain for the contact forces of the perturbation's outputs and as the
 //! reference the gathered rows are tested against.
 //!
@@ -153,7 +153,7 @@ impl System {
         cfg.index_loads();
     }
 
-    /// Rows (of one block) of scratch space [`Self::accelerations_rows`]
+    /// Rows (of one block) of scratch space `accelerations_rows`
     /// needs: the element forces, then the contact forces.
     pub fn scratch_rows(&self) -> usize {
         self.elements.len() + self.n_wheels()
@@ -491,7 +491,7 @@ impl System {
     }
 
     /// Adds the contact forces for every lane (see
-    /// [`Self::contact_forces_block`]); with `forces`, `F` at `forces[i * lanes + l]`.
+    /// `contact_forces_block`); with `forces`, `F` at `forces[i * lanes + l]`.
     #[allow(clippy::too_many_arguments)]
     pub fn add_contact_forces(
         &self,
@@ -513,7 +513,7 @@ impl System {
     /// Accelerations of the full time-varying system for every lane:
     /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`; with `forces`, the dynamic
     /// contact forces at `forces[i * lanes + l]`. The kernel of the RK4
-    /// stages ([`Self::accelerations_rows`]); `scratch` is its work space,
+    /// stages (`accelerations_rows`); `scratch` is its work space,
     /// sized here once and reused by later calls. Compiled for AVX-512 or
     /// AVX2 when the CPU has them (same roundings: no FMA).
     #[allow(clippy::too_many_arguments)]
@@ -608,7 +608,6 @@ impl System {
             }
         });
     }
-
 }
 
 /// `t·s` lane by lane (a row of generalised forces into accelerations).

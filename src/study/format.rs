@@ -621,7 +621,7 @@ pub enum OutputTarget {
 impl Output {
     /// The output's target, or why the combination of keys is not valid
     /// (the message names the output and the keys to change).
-    /// After [`crate::study::load`] succeeded this is always `Ok`.
+    /// After [`crate::study::load`](fn@crate::study::load) succeeded this is always `Ok`.
     pub fn target(&self) -> Result<OutputTarget, String> {
         let given: Vec<&str> = [
             self.dof.is_some().then_some("dof"),

@@ -6,7 +6,7 @@
 //! path ──load()──► LoadedStudy (typed, validated, hashed) ──expand()──► Vec<Case>
 //! ```
 //!
-//! * [`format`] — the serde + JSON-Schema types, exactly the keys of the contract
+//! * [`format`](mod@format) — the serde + JSON-Schema types, exactly the keys of the contract
 //!   (`docs/design/study-format.md`).
 //! * [`load()`] — size limit, YAML parsing with budgets, physics validation; every
 //!   error names file, key path, line and column ([`StudyError`]).
