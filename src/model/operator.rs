@@ -186,7 +186,7 @@ impl System {
     ) {
         let (ef, cf) = scratch.split_at_mut(self.elements.len() * W);
         self.elements.forces_block::<W>(u, v, s_in, ef);
-        self.contact_rows_block::<W>(cfg, u, v, s_in, exc, first, cf);
+        self.contact_rows_block::<W>(cfg, u, v, s_in, exc, first, cf, W);
         let im = self.inv_mass();
         for (d, &wheel) in self.elements.wheels_of_dofs().iter().enumerate() {
             let mut t = self.elements.gather_block::<W>(d, ef);
@@ -255,8 +255,10 @@ impl System {
     }
 
     /// The dynamic contact force `F_i = k_c δ_i + c_c δ̇_i` of every wheel on
-    /// one block into row `i` of `f` (stride `W`), `δ`, `δ̇` as in
-    /// [`Self::contact_forces_block`].
+    /// one block into row `i` of `f` (stride `s_f`). Per wheel `i` and lane:
+    /// `δ = z_w − g·q − r`, `δ̇ = ż_w − g·q̇ − v·g'·q − ṙ` (Eq. 30 with the
+    /// convective term), `F = k_c δ + c_c δ̇`; the block's track input is
+    /// `exc.r[i * stride + first ..]`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn contact_rows_block<const W: usize>(
@@ -268,6 +270,7 @@ impl System {
         exc: Excitation<'_>,
         first: usize,
         f: &mut [f64],
+        s_f: usize,
     ) {
         let speed = self.speed;
         let nv = self.vehicle.n_dofs();
@@ -298,7 +301,7 @@ impl System {
                     delta_dot[l] -= rd[l];
                 }
             }
-            let o = row_mut::<W>(f, i, W);
+            let o = row_mut::<W>(f, i, s_f);
             for l in 0..W {
                 o[l] = kc * delta[l] + cc * delta_dot[l];
             }
@@ -366,14 +369,13 @@ impl System {
         }
     }
 
-    /// Adds the wheel–rail contact forces on one block. Per wheel `i` and
-    /// lane: `δ = z_w − g·q − r`, `δ̇ = ż_w − g·q̇ − v·g'·q − ṙ` (Eq. 30 with
-    /// the convective term), `F = k_c δ + c_c δ̇`; the wheel gets `−F`, each
-    /// touched mode `g_n·(F + P_i)` (with `P_i` only when
-    /// `exc.static_loads`). The block's track input is `exc.r[i * stride +
-    /// first ..]`; with `forces`, `F` is stored in its row `i`.
+    /// Adds the wheel–rail contact forces on one block by scattering: the
+    /// wheel gets `−F`, each touched mode `g_n·(F + P_i)` (with `P_i` only
+    /// when `exc.static_loads`), `F` from [`Self::contact_rows_block`]; with
+    /// `forces`, `F` is also stored in its row `i`. The reference the
+    /// gathered rows are tested against.
+    #[cfg(test)]
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
     pub(crate) fn contact_forces_block<const W: usize>(
         &self,
         cfg: &Configuration,
@@ -386,47 +388,17 @@ impl System {
         s_out: usize,
         mut forces: Option<(&mut [f64], usize)>,
     ) {
-        let speed = self.speed;
         let nv = self.vehicle.n_dofs();
+        let mut f = vec![0.0; self.n_wheels() * W];
+        self.contact_rows_block::<W>(cfg, u, v, s_in, exc, first, &mut f, W);
         for (i, (w, wheel)) in cfg.wheels.iter().zip(&self.vehicle.wheelsets).enumerate() {
-            lane_barrier();
-            let (kc, cc) = (self.contacts[i].stiffness, self.contacts[i].damping);
-            let mut delta = *row::<W>(u, wheel.dof, s_in);
-            let mut delta_dot = *row::<W>(v, wheel.dof, s_in);
-            for k in 0..w.len {
-                lane_barrier();
-                let q = nv + w.first_mode + k;
-                let (g, gp) = (w.g[k], speed * w.gp[k]);
-                let (uq, vq) = (*row::<W>(u, q, s_in), *row::<W>(v, q, s_in));
-                for l in 0..W {
-                    delta[l] -= g * uq[l];
-                    delta_dot[l] -= g * vq[l] + gp * uq[l];
-                }
-            }
-            if let Some(r) = exc.r {
-                let r = *row::<W>(&r[first..], i, exc.stride);
-                for l in 0..W {
-                    delta[l] -= r[l];
-                }
-            }
-            if let Some(rd) = exc.r_dot {
-                let rd = *row::<W>(&rd[first..], i, exc.stride);
-                for l in 0..W {
-                    delta_dot[l] -= rd[l];
-                }
-            }
-            // From here on `delta` holds the dynamic contact force F.
-            for l in 0..W {
-                delta[l] = kc * delta[l] + cc * delta_dot[l];
-            }
+            let fi = *row::<W>(&f, i, W);
             let o = row_mut::<W>(out, wheel.dof, s_out);
-            let mut t = *o;
             for l in 0..W {
-                t[l] -= delta[l];
+                o[l] -= fi[l];
             }
-            *o = t;
             if let Some((fs, s_f)) = forces.as_mut() {
-                *row_mut::<W>(fs, i, *s_f) = delta;
+                *row_mut::<W>(fs, i, *s_f) = fi;
             }
             let p = if exc.static_loads {
                 self.static_loads[i]
@@ -434,14 +406,11 @@ impl System {
                 0.0
             };
             for k in 0..w.len {
-                lane_barrier();
                 let g = w.g[k];
                 let o = row_mut::<W>(out, nv + w.first_mode + k, s_out);
-                let mut t = *o;
                 for l in 0..W {
-                    t[l] += g * (delta[l] + p);
+                    o[l] += g * (fi[l] + p);
                 }
-                *o = t;
             }
         }
     }
@@ -490,23 +459,20 @@ impl System {
         self.inverse_mass_block::<W>(a, s_out);
     }
 
-    /// Adds the contact forces for every lane (see
-    /// `contact_forces_block`); with `forces`, `F` at `forces[i * lanes + l]`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn add_contact_forces(
+    /// The dynamic contact forces `F_i = k_c δ_i + c_c δ̇_i` of every lane
+    /// into `forces[i * lanes + l]` (see [`Self::contact_rows_block`]).
+    pub fn contact_forces(
         &self,
         cfg: &Configuration,
         u: &[f64],
         v: &[f64],
         exc: Excitation<'_>,
         lanes: usize,
-        out: &mut [f64],
-        mut forces: Option<&mut [f64]>,
+        forces: &mut [f64],
     ) {
         per_block!(lanes, |first, W| {
-            let (u, v, o) = (&u[first..], &v[first..], &mut out[first..]);
-            let f = forces.as_deref_mut().map(|f| (&mut f[first..], lanes));
-            self.contact_forces_block::<W>(cfg, u, v, lanes, exc, first, o, lanes, f)
+            let (u, v, f) = (&u[first..], &v[first..], &mut forces[first..]);
+            self.contact_rows_block::<W>(cfg, u, v, lanes, exc, first, f, lanes)
         });
     }
 

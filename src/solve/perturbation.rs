@@ -247,7 +247,7 @@ impl Series<'_> {
             match prev {
                 None => sys.track_rows_block::<W>(exc, first, cf),
                 Some((up, vp)) => {
-                    sys.contact_rows_block::<W>(cfg, up, vp, s_in, Excitation::NONE, first, cf)
+                    sys.contact_rows_block::<W>(cfg, up, vp, s_in, Excitation::NONE, first, cf, W)
                 }
             }
             self.avg.differences_block::<W>(prev, uk, vk, s_in, diff);
@@ -318,7 +318,6 @@ impl Series<'_> {
         v: &[f64],
         a: &mut [f64],
         forces: &mut [f64],
-        scratch: &mut [f64],
         block_scratch: &mut [f64],
     ) {
         let (sys, lanes) = (self.sys, self.stages.lanes);
@@ -330,14 +329,13 @@ impl Series<'_> {
         let nf = sys.n_wheels() * lanes;
         for k in 0..=self.order {
             let exc = if k == 0 { exc } else { Excitation::NONE };
-            sys.add_contact_forces(
+            sys.contact_forces(
                 cfg,
                 &u[k * b..(k + 1) * b],
                 &v[k * b..(k + 1) * b],
                 exc,
                 lanes,
-                scratch,
-                Some(&mut forces[k * nf..(k + 1) * nf]),
+                &mut forces[k * nf..(k + 1) * nf],
             );
         }
     }
@@ -466,7 +464,6 @@ pub fn solve_perturbation(
         stages: HarmonicStages::new(sys, freqs_hz),
     };
     let mut cfg = sys.new_configuration();
-    let mut scratch = vec![0.0; b];
     let mut block_scratch = vec![0.0; series.scratch_rows() * BLOCK];
     let mut u = vec![0.0; (order + 1) * b];
     let mut v = vec![0.0; (order + 1) * b];
@@ -500,7 +497,6 @@ pub fn solve_perturbation(
                 v,
                 &mut a,
                 &mut forces,
-                &mut scratch,
                 &mut block_scratch,
             );
             for (o, obs) in observables.iter().enumerate() {
