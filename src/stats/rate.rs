@@ -82,16 +82,12 @@ impl Stencils {
                 crossings.iter().filter(|&&c| c <= t + tol).count()
             })
             .collect();
-        let at = (0..n)
-            .map(|k| {
-                let (mut lo, mut hi) = (k, k);
-                while lo > 0 && piece[lo - 1] == piece[k] {
-                    lo -= 1;
-                }
-                while hi + 1 < n && piece[hi + 1] == piece[k] {
-                    hi += 1;
-                }
-                let len = (hi - lo + 1).min(POINTS);
+        let mut at = Vec::with_capacity(n);
+        // `piece` does not decrease: each run of equal values is one piece.
+        for run in piece.chunk_by(|a, b| a == b) {
+            let (lo, hi) = (at.len(), at.len() + run.len() - 1);
+            let len = run.len().min(POINTS);
+            for k in lo..=hi {
                 // Centred, then slid inside [lo, hi].
                 let first = k.saturating_sub(len / 2).max(lo).min(hi + 1 - len);
                 let offsets: Vec<f64> = (first..first + len).map(|i| i as f64 - k as f64).collect();
@@ -103,9 +99,9 @@ impl Stencils {
                         .map(|c| c / grid.step)
                         .collect()
                 };
-                (first, w)
-            })
-            .collect();
+                at.push((first, w));
+            }
+        }
         Stencils {
             step: grid.step,
             at,
