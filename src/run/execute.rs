@@ -97,6 +97,16 @@ fn check_finite(chunk: &FrfChunk, r: &ResolvedCase, case_id: &str) -> Result<()>
     }
 }
 
+/// Sample histories Monte Carlo batch `batch` of case `cp` keeps for
+/// `mc_paths.parquet`: the study's `monte_carlo.paths` from the first
+/// batch, none from the others.
+pub fn paths_kept(cp: &crate::plan::CasePlan, batch: usize) -> usize {
+    match (&cp.case.doc.monte_carlo, batch) {
+        (Some(m), 0) => m.paths as usize,
+        _ => 0,
+    }
+}
+
 /// Runs a batch of Monte Carlo samples and reduces it to its ensemble
 /// statistics: count, mean and sum of squared deviations per output and
 /// time, the same of the time derivative (combined across batches exactly,

@@ -337,16 +337,12 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
                 unreachable!("phase 2 runs Monte Carlo jobs only")
             };
             let b = bounds_of(job).expect("filtered above");
-            let keep = match (&cp.case.doc.monte_carlo, *batch) {
-                (Some(m), 0) => m.paths as usize,
-                _ => 0,
-            };
             execute::run_mc_job(
                 samples.clone(),
                 cp.spectral(),
                 &b.lower,
                 &b.upper,
-                keep,
+                execute::paths_kept(cp, *batch),
                 &cp.case.id,
             )
         })

@@ -144,13 +144,12 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
                 unreachable!("only Monte Carlo jobs are ready here")
             };
             let b = &bounds[&job.owner];
-            let keep = if *batch == 0 { 3 } else { 0 };
             execute::run_mc_job(
                 samples.clone(),
                 cp.spectral(),
                 &b.lower,
                 &b.upper,
-                keep,
+                execute::paths_kept(cp, *batch),
                 &cp.case.id,
             )
         })
