@@ -124,17 +124,21 @@ pub fn key_of(parts: &Value) -> String {
     )
 }
 
-fn common_parts(doc: &StudyDoc, r: &ResolvedCase) -> Value {
-    let targets: Vec<Value> = doc
-        .outputs
+/// What each output observes, for a job key: its entry without `name`
+/// (names label results; they do not change them).
+fn output_targets(doc: &StudyDoc) -> Vec<Value> {
+    doc.outputs
         .iter()
         .map(|o| {
             let mut v = serde_json::to_value(o).expect("outputs serialise");
-            // Names label results; they do not change them.
             v.as_object_mut().map(|m| m.remove("name"));
             v
         })
-        .collect();
+        .collect()
+}
+
+fn common_parts(doc: &StudyDoc, r: &ResolvedCase) -> Value {
+    let targets = output_targets(doc);
     let mut parts = json!({
         "key_format": KEY_FORMAT,
         "program": env!("CARGO_PKG_VERSION"),
@@ -190,15 +194,7 @@ fn mc_parts(doc: &StudyDoc, r: &ResolvedCase, samples: &Range<u64>) -> Value {
 }
 
 fn history_parts(doc: &StudyDoc, h: &HistoryCase) -> Value {
-    let targets: Vec<Value> = doc
-        .outputs
-        .iter()
-        .map(|o| {
-            let mut v = serde_json::to_value(o).expect("outputs serialise");
-            v.as_object_mut().map(|m| m.remove("name"));
-            v
-        })
-        .collect();
+    let targets = output_targets(doc);
     let mut p = json!({
         "key_format": KEY_FORMAT,
         "program": env!("CARGO_PKG_VERSION"),
