@@ -19,6 +19,7 @@
 //! data (`schemas/`, `studies/`, `tests/bad_studies/`) under `CARGO_MANIFEST_DIR`.
 
 pub mod error;
+mod file_cache;
 pub mod format;
 pub mod keypath;
 pub mod load;

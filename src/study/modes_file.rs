@@ -3,9 +3,10 @@
 //! the model builder use the same parsed table.
 
 use sha2::{Digest, Sha256};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
+
+use super::file_cache::FileCache;
 
 /// The numbers of a modes file: `x` and one column per mode.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,10 +19,7 @@ pub struct ModeTable {
 /// Largest modes file read (a 1 cm table of a 1 km bridge with 50 modes is ~60 MB).
 pub const MAX_BYTES: u64 = 256 << 20;
 
-fn cache() -> &'static Mutex<HashMap<String, Arc<ModeTable>>> {
-    static CACHE: OnceLock<Mutex<HashMap<String, Arc<ModeTable>>>> = OnceLock::new();
-    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
-}
+static CACHE: FileCache<ModeTable> = FileCache::new();
 
 /// `file` relative to the folder of `study`.
 pub fn locate(study: &Path, file: &str) -> PathBuf {
@@ -51,20 +49,13 @@ pub fn read(path: &Path) -> Result<(Arc<ModeTable>, String), String> {
     }
     let text = String::from_utf8(bytes).map_err(|_| format!("{shown} is not UTF-8 text"))?;
     let table = Arc::new(parse(&text).map_err(|e| format!("{shown}:{e}"))?);
-    cache()
-        .lock()
-        .expect("the cache lock is never poisoned: nothing panics under it")
-        .insert(sha.clone(), table.clone());
+    CACHE.insert(&sha, table.clone());
     Ok((table, sha))
 }
 
 /// The table of a file already read, by its SHA-256.
 pub fn cached(sha256: &str) -> Option<Arc<ModeTable>> {
-    cache()
-        .lock()
-        .expect("the cache lock is never poisoned: nothing panics under it")
-        .get(sha256)
-        .cloned()
+    CACHE.get(sha256)
 }
 
 /// Parses the CSV text; errors start with `line:`.

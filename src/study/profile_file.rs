@@ -2,16 +2,13 @@
 //! the loader (same CSV rules as a modes file: a header row, `#` comments),
 //! kept by content hash for every case of a sweep and for the solver.
 
-use std::collections::HashMap;
 use std::path::Path;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
 
+use super::file_cache::FileCache;
 use crate::track::measured::MeasuredProfile;
 
-fn cache() -> &'static Mutex<HashMap<String, Arc<MeasuredProfile>>> {
-    static CACHE: OnceLock<Mutex<HashMap<String, Arc<MeasuredProfile>>>> = OnceLock::new();
-    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
-}
+static CACHE: FileCache<MeasuredProfile> = FileCache::new();
 
 /// Reads `path` into a profile; returns it and the file's SHA-256. Errors name
 /// the file (and the line or row) and what is wrong.
@@ -31,20 +28,13 @@ pub fn read(path: &Path) -> Result<(Arc<MeasuredProfile>, String), String> {
     let profile = MeasuredProfile::new(table.x.clone(), table.columns[0].clone())
         .map_err(|e| format!("{shown}: {e}"))?;
     let profile = Arc::new(profile);
-    cache()
-        .lock()
-        .expect("the cache lock is never poisoned: nothing panics under it")
-        .insert(sha.clone(), profile.clone());
+    CACHE.insert(&sha, profile.clone());
     Ok((profile, sha))
 }
 
 /// The profile of a file already read, by its SHA-256.
 pub fn cached(sha256: &str) -> Option<Arc<MeasuredProfile>> {
-    cache()
-        .lock()
-        .expect("the cache lock is never poisoned: nothing panics under it")
-        .get(sha256)
-        .cloned()
+    CACHE.get(sha256)
 }
 
 /// The profile of a loaded study's `track.resolved` (re-read if the cache was dropped).
