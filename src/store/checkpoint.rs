@@ -57,15 +57,7 @@ pub struct Checkpoints {
 impl Checkpoints {
     /// Opens (creating) the store under `vbi_dir` (`DIR/.vbi`).
     pub fn open(vbi_dir: &Path) -> Result<Self> {
-        let jobs = vbi_dir.join("jobs");
-        fs::create_dir_all(&jobs)
-            .map_err(|e| Error::io(format!("creating {}", jobs.display()), e))?;
-        Ok(Checkpoints {
-            jobs,
-            events: Mutex::new(None),
-            events_path: vbi_dir.join("events.jsonl"),
-            staging: Staging::new(vbi_dir.join("staging"))?,
-        })
+        Self::open_shard(vbi_dir, vbi_dir)
     }
 
     /// Opens the store for one shard of a sharded run: the job results are
