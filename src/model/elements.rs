@@ -155,14 +155,14 @@ impl ElementTable {
             lane_barrier();
             let (x, xd) = (*row::<W>(u, d, s_in), *row::<W>(v, d, s_in));
             for l in 0..W {
-                stretch[l] += b * x[l];
-                rate[l] += b * xd[l];
+                stretch[l] = b.mul_add(x[l], stretch[l]);
+                rate[l] = b.mul_add(xd[l], rate[l]);
             }
         }
         let (k, c) = self.constants[e];
         let out = row_mut::<W>(f, e, W);
         for l in 0..W {
-            out[l] = k * stretch[l] + c * rate[l];
+            out[l] = k.mul_add(stretch[l], c * rate[l]);
         }
     }
 
@@ -175,7 +175,7 @@ impl ElementTable {
             lane_barrier();
             let fe = *row::<W>(f, e, W);
             for l in 0..W {
-                t[l] -= b * fe[l];
+                t[l] = (-b).mul_add(fe[l], t[l]);
             }
         }
         t

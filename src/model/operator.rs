@@ -204,7 +204,7 @@ impl System {
             let (x, xd) = (*row::<W>(u, nv + m, s_in), *row::<W>(v, nv + m, s_in));
             let mut t = [0.0; W];
             for l in 0..W {
-                t[l] -= mode.stiffness * x[l] + mode.damping * xd[l];
+                t[l] -= mode.stiffness.mul_add(x[l], mode.damping * xd[l]);
             }
             for &(i, g) in cfg.loads_on(m) {
                 lane_barrier();
@@ -212,11 +212,11 @@ impl System {
                 if exc.static_loads {
                     let p = self.static_loads[i];
                     for l in 0..W {
-                        t[l] += g * (f[l] + p);
+                        t[l] = g.mul_add(f[l] + p, t[l]);
                     }
                 } else {
                     for l in 0..W {
-                        t[l] += g * f[l];
+                        t[l] = g.mul_add(f[l], t[l]);
                     }
                 }
             }
@@ -249,7 +249,7 @@ impl System {
             let ri = *row::<W>(&r[first..], i, exc.stride);
             let rdi = *row::<W>(&rd[first..], i, exc.stride);
             for l in 0..W {
-                o[l] = kc * ri[l] + cc * rdi[l];
+                o[l] = kc.mul_add(ri[l], cc * rdi[l]);
             }
         }
     }
@@ -285,8 +285,8 @@ impl System {
                 let (g, gp) = (w.g[k], speed * w.gp[k]);
                 let (uq, vq) = (*row::<W>(u, q, s_in), *row::<W>(v, q, s_in));
                 for l in 0..W {
-                    delta[l] -= g * uq[l];
-                    delta_dot[l] -= g * vq[l] + gp * uq[l];
+                    delta[l] = (-g).mul_add(uq[l], delta[l]);
+                    delta_dot[l] = (-g).mul_add(vq[l], (-gp).mul_add(uq[l], delta_dot[l]));
                 }
             }
             if let Some(r) = exc.r {
@@ -303,7 +303,7 @@ impl System {
             }
             let o = row_mut::<W>(f, i, s_f);
             for l in 0..W {
-                o[l] = kc * delta[l] + cc * delta_dot[l];
+                o[l] = kc.mul_add(delta[l], cc * delta_dot[l]);
             }
         }
     }
@@ -339,19 +339,19 @@ impl System {
                 lane_barrier();
                 let (x, xd) = (*row::<W>(u, d, s_in), *row::<W>(v, d, s_in));
                 for l in 0..W {
-                    stretch[l] += b * x[l];
-                    rate[l] += b * xd[l];
+                    stretch[l] = b.mul_add(x[l], stretch[l]);
+                    rate[l] = b.mul_add(xd[l], rate[l]);
                 }
             }
             for l in 0..W {
-                stretch[l] = e.stiffness * stretch[l] + e.damping * rate[l];
+                stretch[l] = e.stiffness.mul_add(stretch[l], e.damping * rate[l]);
             }
             for &(d, b) in &e.terms {
                 lane_barrier();
                 let o = row_mut::<W>(out, d, s_out);
                 let mut t = *o;
                 for l in 0..W {
-                    t[l] -= b * stretch[l];
+                    t[l] = (-b).mul_add(stretch[l], t[l]);
                 }
                 *o = t;
             }
@@ -363,7 +363,7 @@ impl System {
             let o = row_mut::<W>(out, nv + m, s_out);
             let mut t = *o;
             for l in 0..W {
-                t[l] -= mode.stiffness * x[l] + mode.damping * xd[l];
+                t[l] -= mode.stiffness.mul_add(x[l], mode.damping * xd[l]);
             }
             *o = t;
         }
@@ -409,7 +409,7 @@ impl System {
                 let g = w.g[k];
                 let o = row_mut::<W>(out, nv + w.first_mode + k, s_out);
                 for l in 0..W {
-                    o[l] += g * (fi[l] + p);
+                    o[l] = g.mul_add(fi[l] + p, o[l]);
                 }
             }
         }
@@ -481,7 +481,8 @@ impl System {
     /// contact forces at `forces[i * lanes + l]`. The kernel of the RK4
     /// stages (`accelerations_rows`); `scratch` is its work space,
     /// sized here once and reused by later calls. Compiled for AVX-512 or
-    /// AVX2 when the CPU has them (same roundings: no FMA).
+    /// AVX2 with FMA when the CPU has them (the same bits on every path:
+    /// the kernels' `mul_add` is exactly rounded everywhere).
     #[allow(clippy::too_many_arguments)]
     pub fn accelerations(
         &self,
@@ -496,14 +497,18 @@ impl System {
     ) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has just been checked to support AVX-512F.
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has just been checked to support AVX-512F and FMA.
                 return unsafe {
                     self.accelerations_avx512(cfg, u, v, exc, lanes, a, forces, scratch)
                 };
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has just been checked to support AVX2.
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has just been checked to support AVX2 and FMA.
                 return unsafe {
                     self.accelerations_avx2(cfg, u, v, exc, lanes, a, forces, scratch)
                 };
@@ -513,7 +518,7 @@ impl System {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     #[allow(clippy::too_many_arguments)]
     fn accelerations_avx512(
         &self,
@@ -530,7 +535,7 @@ impl System {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     #[allow(clippy::too_many_arguments)]
     fn accelerations_avx2(
         &self,

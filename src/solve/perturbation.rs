@@ -177,7 +177,7 @@ impl AveragedContact {
             lane_barrier();
             let (du, dv) = (*row::<W>(diff, p, W), *row::<W>(diff, nd + p, W));
             for l in 0..W {
-                acc[l] += c * dv[l] + k * du[l];
+                acc[l] = c.mul_add(dv[l], k.mul_add(du[l], acc[l]));
             }
         }
         acc
@@ -277,7 +277,7 @@ impl Series<'_> {
                 let (x, xd) = (*row::<W>(uk, q, s_in), *row::<W>(vk, q, s_in));
                 let mut t = [0.0; W];
                 for l in 0..W {
-                    t[l] -= mode.stiffness * x[l] + mode.damping * xd[l];
+                    t[l] -= mode.stiffness.mul_add(x[l], mode.damping * xd[l]);
                 }
                 self.add_product(q, diff, &mut t);
                 for &(i, g) in cfg.loads_on(m) {
@@ -285,7 +285,7 @@ impl Series<'_> {
                     let f = row::<W>(cf, i, W);
                     let g = sign * g;
                     for l in 0..W {
-                        t[l] += g * f[l];
+                        t[l] = g.mul_add(f[l], t[l]);
                     }
                 }
                 sink.put(k * n + q, &scaled(&t, im[q]));
@@ -343,8 +343,8 @@ impl Series<'_> {
 
 impl Series<'_> {
     /// Accelerations of every order for every lane into `a` (stride
-    /// `lanes`), compiled for AVX-512 or AVX2 when the CPU has them (same
-    /// roundings: no FMA).
+    /// `lanes`), compiled for AVX-512 or AVX2 with FMA when the CPU has
+    /// them (the same bits on every path).
     fn accelerations_into(
         &self,
         cfg: &Configuration,
@@ -356,12 +356,16 @@ impl Series<'_> {
     ) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has just been checked to support AVX-512F.
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has just been checked to support AVX-512F and FMA.
                 return unsafe { self.accelerations_avx512(cfg, exc, u, v, a, scratch) };
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has just been checked to support AVX2.
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has just been checked to support AVX2 and FMA.
                 return unsafe { self.accelerations_avx2(cfg, exc, u, v, a, scratch) };
             }
         }
@@ -369,7 +373,7 @@ impl Series<'_> {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     fn accelerations_avx512(
         &self,
         cfg: &Configuration,
@@ -383,7 +387,7 @@ impl Series<'_> {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn accelerations_avx2(
         &self,
         cfg: &Configuration,

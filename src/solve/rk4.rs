@@ -99,22 +99,27 @@ impl Rk4 {
     fn advance<S: Staged>(&mut self, sys: &S, h: f64, lanes: usize, u: &mut [f64], v: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has just been checked to support AVX-512F.
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has just been checked to support AVX-512F and FMA.
                 return unsafe { self.advance_avx512(sys, h, lanes, u, v) };
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has just been checked to support AVX2.
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has just been checked to support AVX2 and FMA.
                 return unsafe { self.advance_avx2(sys, h, lanes, u, v) };
             }
         }
         self.advance_blocks(sys, h, lanes, u, v);
     }
 
-    /// [`Self::advance_blocks`] compiled for AVX-512 (no FMA: the same
-    /// roundings as the baseline build).
+    /// [`Self::advance_blocks`] compiled for AVX-512 with FMA (the same
+    /// bits as every other build: a fused multiply–add is exactly rounded,
+    /// and a CPU without FMA gets it from the C library).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     fn advance_avx512<S: Staged>(
         &mut self,
         sys: &S,
@@ -126,9 +131,9 @@ impl Rk4 {
         self.advance_blocks(sys, h, lanes, u, v);
     }
 
-    /// [`Self::advance_blocks`] compiled for AVX2.
+    /// [`Self::advance_blocks`] compiled for AVX2 with FMA.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn advance_avx2<S: Staged>(
         &mut self,
         sys: &S,
@@ -254,8 +259,8 @@ impl<const W: usize> RowSink<W> for Start<'_> {
         );
         let (mut y, mut yd) = ([0.0; W], [0.0; W]);
         for l in 0..W {
-            y[l] = x[l] + self.half * xd[l];
-            yd[l] = xd[l] + self.half * a[l];
+            y[l] = self.half.mul_add(xd[l], x[l]);
+            yd[l] = self.half.mul_add(a[l], xd[l]);
         }
         *row_mut::<W>(self.s, d, W) = xd;
         *row_mut::<W>(self.sd, d, W) = a;
@@ -293,8 +298,8 @@ impl<const W: usize> RowSink<W> for Middle<'_> {
         for l in 0..W {
             s[l] += 2.0 * vs[l];
             sd[l] += 2.0 * a[l];
-            y[l] = x[l] + self.step * vs[l];
-            yd[l] = xd[l] + self.step * a[l];
+            y[l] = self.step.mul_add(vs[l], x[l]);
+            yd[l] = self.step.mul_add(a[l], xd[l]);
         }
         *row_mut::<W>(self.s, d, W) = s;
         *row_mut::<W>(self.sd, d, W) = sd;
@@ -325,8 +330,8 @@ impl<const W: usize> RowSink<W> for Finish<'_> {
             *row::<W>(self.xd, d, self.stride),
         );
         for l in 0..W {
-            x[l] += self.sixth * (s[l] + vs[l]);
-            xd[l] += self.sixth * (sd[l] + a[l]);
+            x[l] = self.sixth.mul_add(s[l] + vs[l], x[l]);
+            xd[l] = self.sixth.mul_add(sd[l] + a[l], xd[l]);
         }
         *row_mut::<W>(self.x, d, self.stride) = x;
         *row_mut::<W>(self.xd, d, self.stride) = xd;
@@ -360,6 +365,57 @@ mod tests {
             }
             sink.put(0, &a);
         }
+    }
+
+    /// Damped oscillators, one natural frequency per lane.
+    struct Damped {
+        omega: Vec<f64>,
+    }
+
+    impl Staged for Damped {
+        fn prepare(&mut self, _k: usize, _t: f64, _side: f64) {}
+
+        fn accelerations<const W: usize>(
+            &self,
+            _k: usize,
+            first: usize,
+            u: &[f64],
+            v: &[f64],
+            _s_in: usize,
+            _scratch: &mut [f64],
+            sink: &mut impl RowSink<W>,
+        ) {
+            let mut a = [0.0; W];
+            for l in 0..W {
+                let om = self.omega[first + l];
+                a[l] = (-om * om).mul_add(u[l], -0.1 * om * v[l]);
+            }
+            sink.put(0, &a);
+        }
+    }
+
+    /// The kernel compiled for the CPU's widest instruction set (FMA in
+    /// hardware) and the baseline build (FMA from the C library) give the
+    /// same bits, full blocks and remainder lanes alike.
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let lanes = BLOCK + 3;
+        let sys = Damped {
+            omega: (0..lanes).map(|l| 1.0 + 0.37 * l as f64).collect(),
+        };
+        let run = |dispatched: bool| {
+            let (mut u, mut v) = (vec![1.0; lanes], vec![0.5; lanes]);
+            let mut rk = Rk4::new(1, 0);
+            for _ in 0..200 {
+                if dispatched {
+                    rk.advance(&sys, 0.01, lanes, &mut u, &mut v);
+                } else {
+                    rk.advance_blocks(&sys, 0.01, lanes, &mut u, &mut v);
+                }
+            }
+            u.iter().chain(&v).map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(run(true), run(false));
     }
 
     #[test]
