@@ -18,6 +18,7 @@ pub mod plan;
 pub mod plot;
 pub mod report;
 pub mod run;
+pub mod simd;
 pub mod slurm;
 pub mod solve;
 pub mod stats;

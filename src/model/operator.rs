@@ -470,10 +470,15 @@ impl System {
         lanes: usize,
         forces: &mut [f64],
     ) {
-        per_block!(lanes, |first, W| {
-            let (u, v, f) = (&u[first..], &v[first..], &mut forces[first..]);
-            self.contact_rows_block::<W>(cfg, u, v, lanes, exc, first, f, lanes)
-        });
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                per_block!(lanes, |first, W| {
+                    let (u, v, f) = (&u[first..], &v[first..], &mut forces[first..]);
+                    self.contact_rows_block::<W>(cfg, u, v, lanes, exc, first, f, lanes)
+                })
+            },
+        )
     }
 
     /// Accelerations of the full time-varying system for every lane:
@@ -481,8 +486,7 @@ impl System {
     /// contact forces at `forces[i * lanes + l]`. The kernel of the RK4
     /// stages (`accelerations_rows`); `scratch` is its work space,
     /// sized here once and reused by later calls. Compiled for AVX-512 or
-    /// AVX2 with FMA when the CPU has them (the same bits on every path:
-    /// the kernels' `mul_add` is exactly rounded everywhere).
+    /// AVX2 with FMA when the CPU has them ([`crate::simd::widest`]).
     #[allow(clippy::too_many_arguments)]
     pub fn accelerations(
         &self,
@@ -495,60 +499,10 @@ impl System {
         forces: Option<&mut [f64]>,
         scratch: &mut Vec<f64>,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has just been checked to support AVX-512F and FMA.
-                return unsafe {
-                    self.accelerations_avx512(cfg, u, v, exc, lanes, a, forces, scratch)
-                };
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has just been checked to support AVX2 and FMA.
-                return unsafe {
-                    self.accelerations_avx2(cfg, u, v, exc, lanes, a, forces, scratch)
-                };
-            }
-        }
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,fma")]
-    #[allow(clippy::too_many_arguments)]
-    fn accelerations_avx512(
-        &self,
-        cfg: &Configuration,
-        u: &[f64],
-        v: &[f64],
-        exc: Excitation<'_>,
-        lanes: usize,
-        a: &mut [f64],
-        forces: Option<&mut [f64]>,
-        scratch: &mut Vec<f64>,
-    ) {
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    #[allow(clippy::too_many_arguments)]
-    fn accelerations_avx2(
-        &self,
-        cfg: &Configuration,
-        u: &[f64],
-        v: &[f64],
-        exc: Excitation<'_>,
-        lanes: usize,
-        a: &mut [f64],
-        forces: Option<&mut [f64]>,
-        scratch: &mut Vec<f64>,
-    ) {
-        self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch);
+        crate::simd::widest(
+            #[inline(always)]
+            || self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch),
+        )
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -344,7 +344,7 @@ impl Series<'_> {
 impl Series<'_> {
     /// Accelerations of every order for every lane into `a` (stride
     /// `lanes`), compiled for AVX-512 or AVX2 with FMA when the CPU has
-    /// them (the same bits on every path).
+    /// them ([`crate::simd::widest`]).
     fn accelerations_into(
         &self,
         cfg: &Configuration,
@@ -354,50 +354,10 @@ impl Series<'_> {
         a: &mut [f64],
         scratch: &mut [f64],
     ) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has just been checked to support AVX-512F and FMA.
-                return unsafe { self.accelerations_avx512(cfg, exc, u, v, a, scratch) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has just been checked to support AVX2 and FMA.
-                return unsafe { self.accelerations_avx2(cfg, exc, u, v, a, scratch) };
-            }
-        }
-        self.accelerations_lanes(cfg, exc, u, v, a, scratch);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,fma")]
-    fn accelerations_avx512(
-        &self,
-        cfg: &Configuration,
-        exc: Excitation<'_>,
-        u: &[f64],
-        v: &[f64],
-        a: &mut [f64],
-        scratch: &mut [f64],
-    ) {
-        self.accelerations_lanes(cfg, exc, u, v, a, scratch);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn accelerations_avx2(
-        &self,
-        cfg: &Configuration,
-        exc: Excitation<'_>,
-        u: &[f64],
-        v: &[f64],
-        a: &mut [f64],
-        scratch: &mut [f64],
-    ) {
-        self.accelerations_lanes(cfg, exc, u, v, a, scratch);
+        crate::simd::widest(
+            #[inline(always)]
+            || self.accelerations_lanes(cfg, exc, u, v, a, scratch),
+        )
     }
 
     #[inline(always)]
@@ -521,7 +481,8 @@ pub fn solve_perturbation(
                     for j in 0..l {
                         total[j] += term[j];
                         total[l + j] += term[l + j];
-                        let m = term[j].hypot(term[l + j]);
+                        // |o_k|², the root taken once at the end.
+                        let m = term[j].mul_add(term[j], term[l + j] * term[l + j]);
                         let slot = &mut figures.term_max[row + j];
                         *slot = slot.max(m);
                     }
@@ -530,5 +491,8 @@ pub fn solve_perturbation(
             }
         },
     );
+    for m in &mut figures.term_max {
+        *m = m.sqrt();
+    }
     (out, figures)
 }

@@ -96,53 +96,13 @@ impl Rk4 {
         self.advance(&*sys, h, lanes, u, v);
     }
 
+    /// [`Self::advance_blocks`] compiled for the widest instruction set the
+    /// CPU has ([`crate::simd::widest`]; the same bits on every path).
     fn advance<S: Staged>(&mut self, sys: &S, h: f64, lanes: usize, u: &mut [f64], v: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has just been checked to support AVX-512F and FMA.
-                return unsafe { self.advance_avx512(sys, h, lanes, u, v) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has just been checked to support AVX2 and FMA.
-                return unsafe { self.advance_avx2(sys, h, lanes, u, v) };
-            }
-        }
-        self.advance_blocks(sys, h, lanes, u, v);
-    }
-
-    /// [`Self::advance_blocks`] compiled for AVX-512 with FMA (the same
-    /// bits as every other build: a fused multiply–add is exactly rounded,
-    /// and a CPU without FMA gets it from the C library).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,fma")]
-    fn advance_avx512<S: Staged>(
-        &mut self,
-        sys: &S,
-        h: f64,
-        lanes: usize,
-        u: &mut [f64],
-        v: &mut [f64],
-    ) {
-        self.advance_blocks(sys, h, lanes, u, v);
-    }
-
-    /// [`Self::advance_blocks`] compiled for AVX2 with FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn advance_avx2<S: Staged>(
-        &mut self,
-        sys: &S,
-        h: f64,
-        lanes: usize,
-        u: &mut [f64],
-        v: &mut [f64],
-    ) {
-        self.advance_blocks(sys, h, lanes, u, v);
+        crate::simd::widest(
+            #[inline(always)]
+            || self.advance_blocks(sys, h, lanes, u, v),
+        )
     }
 
     #[inline(always)]

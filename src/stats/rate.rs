@@ -121,37 +121,18 @@ pub struct RateShares {
 
 /// The rate-moment shares of `chunk`, with `psd_per_hz[j]` and the global
 /// trapezoid `weights[j]` of its frequencies. Compiled for AVX-512 or AVX2
-/// when the CPU has them (no FMA: the same bits on every build).
+/// when the CPU has them ([`crate::simd::widest`]; no `mul_add` here, and
+/// the compiler fuses nothing by itself, so the same bits on every build).
 pub fn rate_shares(
     chunk: &FrfChunk,
     psd_per_hz: &[f64],
     weights: &[f64],
     stencils: &Stencils,
 ) -> RateShares {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has just been checked to support AVX-512F.
-            return unsafe { rate_shares_avx512(chunk, psd_per_hz, weights, stencils) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has just been checked to support AVX2.
-            return unsafe { rate_shares_avx2(chunk, psd_per_hz, weights, stencils) };
-        }
-    }
-    rate_shares_generic(chunk, psd_per_hz, weights, stencils)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn rate_shares_avx512(c: &FrfChunk, p: &[f64], w: &[f64], s: &Stencils) -> RateShares {
-    rate_shares_generic(c, p, w, s)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn rate_shares_avx2(c: &FrfChunk, p: &[f64], w: &[f64], s: &Stencils) -> RateShares {
-    rate_shares_generic(c, p, w, s)
+    crate::simd::widest(
+        #[inline(always)]
+        || rate_shares_generic(chunk, psd_per_hz, weights, stencils),
+    )
 }
 
 #[inline(always)]
