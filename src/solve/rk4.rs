@@ -302,34 +302,10 @@ impl<const W: usize> RowSink<W> for Finish<'_> {
 mod tests {
     use super::*;
 
-    struct Oscillator {
-        omega: f64,
-    }
-
-    impl Staged for Oscillator {
-        fn prepare(&mut self, _k: usize, _t: f64, _side: f64) {}
-
-        fn accelerations<const W: usize>(
-            &self,
-            _k: usize,
-            _first: usize,
-            u: &[f64],
-            _v: &[f64],
-            _s_in: usize,
-            _scratch: &mut [f64],
-            sink: &mut impl RowSink<W>,
-        ) {
-            let mut a = [0.0; W];
-            for l in 0..W {
-                a[l] = -self.omega * self.omega * u[l];
-            }
-            sink.put(0, &a);
-        }
-    }
-
-    /// Damped oscillators, one natural frequency per lane.
+    /// Oscillators `ü = −ω² u − ζω u̇`, one natural frequency per lane.
     struct Damped {
         omega: Vec<f64>,
+        zeta: f64,
     }
 
     impl Staged for Damped {
@@ -348,7 +324,7 @@ mod tests {
             let mut a = [0.0; W];
             for l in 0..W {
                 let om = self.omega[first + l];
-                a[l] = (-om * om).mul_add(u[l], -0.1 * om * v[l]);
+                a[l] = (-om * om).mul_add(u[l], -self.zeta * om * v[l]);
             }
             sink.put(0, &a);
         }
@@ -362,6 +338,7 @@ mod tests {
         let lanes = BLOCK + 3;
         let sys = Damped {
             omega: (0..lanes).map(|l| 1.0 + 0.37 * l as f64).collect(),
+            zeta: 0.1,
         };
         let run = |dispatched: bool| {
             let (mut u, mut v) = (vec![1.0; lanes], vec![0.5; lanes]);
@@ -381,7 +358,10 @@ mod tests {
     #[test]
     fn fourth_order_on_an_oscillator() {
         let err = |n: usize| {
-            let mut sys = Oscillator { omega: 2.0 };
+            let mut sys = Damped {
+                omega: vec![2.0],
+                zeta: 0.0,
+            };
             let (mut u, mut v) = (vec![1.0], vec![0.0]);
             let mut rk = Rk4::new(1, 0);
             let h = 1.0 / n as f64;
