@@ -310,9 +310,9 @@ impl System {
 
     /// `out −= C_0 u̇ + K_0 u` on one block: suspension elements and the
     /// bridge's modal dampers and springs (the time-invariant part). Each
-    /// element's elongation and rate are formed lane by lane, turned into its
-    /// force `k·Bu + c·Bu̇` and scattered back with `−Bᵀ`. The reference the
-    /// gathered rows are tested against.
+    /// element's force `k·Bu + c·Bu̇` (the element table's, as in the
+    /// gathered rows) is scattered back with `−Bᵀ` element by element: the
+    /// reference the gathered rows are tested against.
     #[cfg(test)]
     #[inline(always)]
     pub(crate) fn internal_forces_block<const W: usize>(
@@ -323,35 +323,16 @@ impl System {
         out: &mut [f64],
         s_out: usize,
     ) {
-        for e in &self.vehicle.elements {
-            lane_barrier();
-            let Some((&(d0, b0), rest)) = e.terms.split_first() else {
-                continue;
-            };
-            let (x, xd) = (*row::<W>(u, d0, s_in), *row::<W>(v, d0, s_in));
-            let mut stretch = [0.0; W];
-            let mut rate = [0.0; W];
-            for l in 0..W {
-                stretch[l] = b0 * x[l];
-                rate[l] = b0 * xd[l];
-            }
-            for &(d, b) in rest {
-                lane_barrier();
-                let (x, xd) = (*row::<W>(u, d, s_in), *row::<W>(v, d, s_in));
-                for l in 0..W {
-                    stretch[l] = b.mul_add(x[l], stretch[l]);
-                    rate[l] = b.mul_add(xd[l], rate[l]);
-                }
-            }
-            for l in 0..W {
-                stretch[l] = e.stiffness.mul_add(stretch[l], e.damping * rate[l]);
-            }
-            for &(d, b) in &e.terms {
+        let mut f = vec![0.0; self.elements.len() * W];
+        self.elements.forces_block::<W>(u, v, s_in, &mut f);
+        for (e, el) in self.vehicle.elements.iter().enumerate() {
+            let fe = *row::<W>(&f, e, W);
+            for &(d, b) in &el.terms {
                 lane_barrier();
                 let o = row_mut::<W>(out, d, s_out);
                 let mut t = *o;
                 for l in 0..W {
-                    t[l] = (-b).mul_add(stretch[l], t[l]);
+                    t[l] = (-b).mul_add(fe[l], t[l]);
                 }
                 *o = t;
             }
@@ -496,42 +477,29 @@ impl System {
         exc: Excitation<'_>,
         lanes: usize,
         a: &mut [f64],
-        forces: Option<&mut [f64]>,
-        scratch: &mut Vec<f64>,
-    ) {
-        crate::simd::widest(
-            #[inline(always)]
-            || self.accelerations_lanes(cfg, u, v, exc, lanes, a, forces, scratch),
-        )
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn accelerations_lanes(
-        &self,
-        cfg: &Configuration,
-        u: &[f64],
-        v: &[f64],
-        exc: Excitation<'_>,
-        lanes: usize,
-        a: &mut [f64],
         mut forces: Option<&mut [f64]>,
         scratch: &mut Vec<f64>,
     ) {
         let rows = self.scratch_rows();
         scratch.resize(rows * BLOCK, 0.0);
         let ne = self.elements.len();
-        per_block!(lanes, |first, W| {
-            let (u, v) = (&u[first..], &v[first..]);
-            let s = &mut scratch[..rows * W];
-            let mut store = StoreRows::new(&mut a[first..], lanes);
-            self.accelerations_rows::<W>(cfg, u, v, lanes, exc, first, s, &mut store);
-            if let Some(f) = forces.as_deref_mut() {
-                for i in 0..self.n_wheels() {
-                    *row_mut::<W>(&mut f[first..], i, lanes) = *row::<W>(&s[ne * W..], i, W);
-                }
-            }
-        });
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                per_block!(lanes, |first, W| {
+                    let (u, v) = (&u[first..], &v[first..]);
+                    let s = &mut scratch[..rows * W];
+                    let mut store = StoreRows::new(&mut a[first..], lanes);
+                    self.accelerations_rows::<W>(cfg, u, v, lanes, exc, first, s, &mut store);
+                    if let Some(f) = forces.as_deref_mut() {
+                        for i in 0..self.n_wheels() {
+                            let fi = *row::<W>(&s[ne * W..], i, W);
+                            *row_mut::<W>(&mut f[first..], i, lanes) = fi;
+                        }
+                    }
+                })
+            },
+        )
     }
 }
 

@@ -339,9 +339,7 @@ impl Series<'_> {
             );
         }
     }
-}
 
-impl Series<'_> {
     /// Accelerations of every order for every lane into `a` (stride
     /// `lanes`), compiled for AVX-512 or AVX2 with FMA when the CPU has
     /// them ([`crate::simd::widest`]).
@@ -354,29 +352,18 @@ impl Series<'_> {
         a: &mut [f64],
         scratch: &mut [f64],
     ) {
+        let (lanes, rows) = (self.stages.lanes, self.scratch_rows());
         crate::simd::widest(
             #[inline(always)]
-            || self.accelerations_lanes(cfg, exc, u, v, a, scratch),
+            || {
+                per_block!(lanes, |first, W| {
+                    let (u, v) = (&u[first..], &v[first..]);
+                    let mut store = StoreRows::new(&mut a[first..], lanes);
+                    let scratch = &mut scratch[..rows * W];
+                    self.rows_block::<W>(cfg, exc, first, u, v, lanes, scratch, &mut store)
+                })
+            },
         )
-    }
-
-    #[inline(always)]
-    fn accelerations_lanes(
-        &self,
-        cfg: &Configuration,
-        exc: Excitation<'_>,
-        u: &[f64],
-        v: &[f64],
-        a: &mut [f64],
-        scratch: &mut [f64],
-    ) {
-        let (lanes, rows) = (self.stages.lanes, self.scratch_rows());
-        per_block!(lanes, |first, W| {
-            let (u, v) = (&u[first..], &v[first..]);
-            let mut store = StoreRows::new(&mut a[first..], lanes);
-            let scratch = &mut scratch[..rows * W];
-            self.rows_block::<W>(cfg, exc, first, u, v, lanes, scratch, &mut store)
-        });
     }
 }
 
