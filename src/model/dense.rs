@@ -75,6 +75,23 @@ mod tests {
     use super::super::{BLOCK, Excitation, testing::paper_system};
     use super::*;
 
+    /// Pseudo-random `u` (±5e-4), `u̇` (±5e-3), `r` (±5e-4), `ṙ` (±5e-3) of
+    /// `lanes` lanes from a linear congruential sequence at `seed`.
+    fn random_block(s: &System, lanes: usize, seed: &mut u64) -> [Vec<f64>; 4] {
+        let mut rnd = || {
+            *seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (n, nw) = (s.n_dofs(), s.n_wheels());
+        let u = (0..n * lanes).map(|_| rnd() * 1e-3).collect();
+        let v = (0..n * lanes).map(|_| rnd() * 1e-2).collect();
+        let r = (0..nw * lanes).map(|_| rnd() * 1e-3).collect();
+        let rd = (0..nw * lanes).map(|_| rnd() * 1e-2).collect();
+        [u, v, r, rd]
+    }
+
     /// The lane kernel and the dense matrices are two independent readings of
     /// the contract's equations: they must agree to rounding on random states,
     /// with every wheel somewhere different (on span 1, on span 2, off).
@@ -86,17 +103,7 @@ mod tests {
         let mut cfg = s.new_configuration();
         for t in [0.0, 0.2, 0.61, 1.2, 1.7] {
             s.configure(t, t + 1e-6, &mut cfg);
-            let mut seed = 7u64;
-            let mut rnd = || {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            };
-            let u: Vec<f64> = (0..n * lanes).map(|_| rnd() * 1e-3).collect();
-            let v: Vec<f64> = (0..n * lanes).map(|_| rnd() * 1e-2).collect();
-            let r: Vec<f64> = (0..s.n_wheels() * lanes).map(|_| rnd() * 1e-3).collect();
-            let rd: Vec<f64> = (0..s.n_wheels() * lanes).map(|_| rnd() * 1e-2).collect();
+            let [u, v, r, rd] = random_block(&s, lanes, &mut 7);
             let exc = Excitation {
                 r: Some(&r),
                 r_dot: Some(&rd),
@@ -144,18 +151,9 @@ mod tests {
         let w = BLOCK;
         let mut cfg = s.new_configuration();
         let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
         for (t, static_loads) in [(0.0, false), (0.2, true), (0.61, false), (1.7, true)] {
             s.configure(t, t + 1e-6, &mut cfg);
-            let u: Vec<f64> = (0..n * w).map(|_| rnd() * 1e-3).collect();
-            let v: Vec<f64> = (0..n * w).map(|_| rnd() * 1e-2).collect();
-            let r: Vec<f64> = (0..s.n_wheels() * w).map(|_| rnd() * 1e-3).collect();
-            let rd: Vec<f64> = (0..s.n_wheels() * w).map(|_| rnd() * 1e-2).collect();
+            let [u, v, r, rd] = random_block(&s, w, &mut seed);
             let exc = Excitation {
                 r: Some(&r),
                 r_dot: Some(&rd),
