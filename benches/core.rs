@@ -56,6 +56,39 @@ fn paper_exact(b: Bencher) {
     b.bench(|| sd(&r, Method::Exact));
 }
 
+/// Tabulating the exact solve's step maps of the paper case (2 threads).
+#[divan::bench(sample_count = 5)]
+fn paper_exact_tabulation(b: Bencher) {
+    let r = paper();
+    let obs = r.observables();
+    b.bench(|| vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, true).work());
+}
+
+/// The exact solve's frequency chunks through tabulated maps (2 threads),
+/// the maps made once outside the timing.
+#[divan::bench(sample_count = 5, args = [32, 64, 128, 256])]
+fn paper_exact_stepping(b: Bencher, chunk: usize) {
+    use rayon::prelude::*;
+    let r = paper();
+    let obs = r.observables();
+    let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, true);
+    eprintln!(
+        "paper maps: {} multiply-adds per lane, {:.1} MB",
+        maps.work(),
+        maps.bytes() as f64 / 1e6
+    );
+    b.bench(|| {
+        r.freqs
+            .chunks(chunk)
+            .into_par_iter()
+            .map(|c| {
+                let f = &r.freqs.hz[c];
+                vbi_study::solve::solve_exact_with(&maps, &r.system, &r.schedule, f, &obs).re[77]
+            })
+            .sum::<f64>()
+    });
+}
+
 #[divan::bench(sample_count = 3)]
 fn paper_perturbation_2(b: Bencher) {
     let r = paper();
@@ -74,7 +107,14 @@ fn paper_mean(b: Bencher) {
 fn epsd_and_sigma_assembly(b: Bencher) {
     let r = paper();
     let f = &r.freqs.hz[..32];
-    let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &r.observables(), Method::Exact);
+    let (chunk, _) = solve_chunk(
+        &r.system,
+        &r.schedule,
+        f,
+        &r.observables(),
+        Method::Exact,
+        None,
+    );
     let psd: Vec<f64> = f
         .iter()
         .map(|&x| r.spectrum.temporal_per_hz(x, 60.0))
@@ -259,7 +299,7 @@ fn kernel_16_frequencies(b: Bencher) {
     let obs = vec![r.observables()[1].clone()];
     let f = &r.freqs.hz[..BASELINE_FREQS];
     // Same answer as the baseline to 1e-9 (relative to the peak).
-    let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact);
+    let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, None);
     for (j, &fj) in f.iter().enumerate().step_by(5) {
         let base = naive::body_acc(&r, fj);
         let peak = base.iter().fold(0.0f64, |m, z| m.max(z.norm()));
@@ -271,7 +311,7 @@ fn kernel_16_frequencies(b: Bencher) {
         }
     }
     b.bench(|| {
-        solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact)
+        solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, None)
             .0
             .re[7]
     });

@@ -14,7 +14,14 @@ fn main() {
     for _ in 0..3 {
         let t0 = Instant::now();
         for c in f.chunks(32) {
-            std::hint::black_box(solve_chunk(&r.system, &r.schedule, c, &obs, Method::Exact));
+            std::hint::black_box(solve_chunk(
+                &r.system,
+                &r.schedule,
+                c,
+                &obs,
+                Method::Exact,
+                None,
+            ));
         }
         best = best.min(t0.elapsed().as_secs_f64());
     }

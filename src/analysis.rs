@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 
 use crate::model::{Observable, System};
-use crate::solve::{Method, PerturbationFigures, Schedule, solve_chunk};
+use crate::solve::{Method, PerturbationFigures, Schedule, maps_for, solve_chunk};
 use crate::stats::{FrequencyGrid, variance_share};
 
 /// `σ_o(t_n)` at `sd[o * times + n]`, with the perturbation figures of every
@@ -39,13 +39,14 @@ pub fn spectral_sd(
     psd_per_hz: impl Fn(f64) -> f64 + Sync,
     chunk: usize,
 ) -> Spectral {
+    let maps = maps_for(sys, schedule, observables, method, true);
     let parts: Vec<(Vec<f64>, Option<PerturbationFigures>)> = freqs
         .chunks(chunk)
         .into_par_iter()
         .map(|r| {
             let f = &freqs.hz[r.clone()];
             let psd: Vec<f64> = f.iter().map(|&x| psd_per_hz(x)).collect();
-            let (c, figs) = solve_chunk(sys, schedule, f, observables, method);
+            let (c, figs) = solve_chunk(sys, schedule, f, observables, method, maps.as_ref());
             (variance_share(&c, &psd, &freqs.weights[r]), figs)
         })
         .collect();

@@ -18,10 +18,11 @@ use crate::store::sha256_hex;
 use crate::study::{Case, LoadedStudy, StudyDoc};
 
 /// Bumped whenever the meaning of a key's parts or of a stored result
-/// changes, or its bits (4: the RK4 kernel uses fused multiply–adds, so
-/// results stored by format 3 differ in the last bits, and a resumed run
-/// must not mix them with new ones).
-pub const KEY_FORMAT: u32 = 4;
+/// changes, or its bits (4: the RK4 kernel uses fused multiply–adds; 5: the
+/// exact solve runs through tabulated step maps, the same results to
+/// rounding but not the same bits, so a resumed run must not mix them with
+/// format 4's).
+pub const KEY_FORMAT: u32 = 5;
 
 /// Samples per Monte Carlo batch.
 pub const MC_BATCH: u64 = 64;

@@ -8,21 +8,31 @@ use crate::case::ResolvedCase;
 use crate::error::{Error, Result};
 use crate::plan::JobKind;
 use crate::solve::monte_carlo::simulate;
-use crate::solve::{FrfChunk, Method, solve_chunk, solve_mean};
+use crate::solve::{FrfChunk, Method, StepMaps, solve_chunk, solve_mean};
 use crate::stats::{Stencils, epsd, rate_shares, variance_share};
 use crate::store::Blob;
 use std::ops::Range;
 
-/// Runs a mean, FRF or history job of case `cp`.
-pub fn run_case_job(kind: &JobKind, cp: &crate::plan::CasePlan) -> Result<Blob> {
+/// Runs a mean, FRF or history job of case `cp`; an exact FRF job through
+/// `maps` when given ([`crate::solve::maps_for`] of the case).
+pub fn run_case_job(
+    kind: &JobKind,
+    cp: &crate::plan::CasePlan,
+    maps: Option<&StepMaps>,
+) -> Result<Blob> {
     match (kind, &cp.history) {
         (JobKind::History, Some(h)) => super::history::run_job(h, &cp.case.id),
-        _ => run_job(kind, cp.spectral(), &cp.case.id),
+        _ => run_job(kind, cp.spectral(), &cp.case.id, maps),
     }
 }
 
 /// Runs a job of case `case_id` (named in errors).
-pub fn run_job(kind: &JobKind, r: &ResolvedCase, case_id: &str) -> Result<Blob> {
+pub fn run_job(
+    kind: &JobKind,
+    r: &ResolvedCase,
+    case_id: &str,
+    maps: Option<&StepMaps>,
+) -> Result<Blob> {
     let obs = r.observables();
     let times = r.schedule.grid.len();
     let mut blob = Blob::default();
@@ -43,7 +53,7 @@ pub fn run_job(kind: &JobKind, r: &ResolvedCase, case_id: &str) -> Result<Blob> 
         }
         JobKind::Frf { range, .. } => {
             let freqs = &r.freqs.hz[range.clone()];
-            let (chunk, figures) = solve_chunk(&r.system, &r.schedule, freqs, &obs, r.method);
+            let (chunk, figures) = solve_chunk(&r.system, &r.schedule, freqs, &obs, r.method, maps);
             check_finite(&chunk, r, case_id)?;
             let unit = r.spectrum.unit_shape();
             let psd: Vec<f64> = freqs

@@ -15,13 +15,13 @@ use std::collections::HashMap;
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Instant, SystemTime};
 
 use crate::error::{Error, Result};
 use crate::plan::{self, Job, JobKind, Plan};
-use crate::solve::Method;
+use crate::solve::{Method, StepMaps};
 use crate::store::Checkpoints;
 use crate::store::checkpoint::{JobRecord, JobState, ReadOnly};
 use crate::store::manifest::{self, Manifest};
@@ -283,8 +283,8 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
 
     // Phase 1: mean and FRF jobs.
     pool.install(|| {
-        exec.run_all(&spectral_todo, |job, cp| {
-            execute::run_case_job(&job.kind, cp)
+        exec.run_all(&spectral_todo, |job, cp, maps| {
+            execute::run_case_job(&job.kind, cp, maps)
         })
     });
     exec.stop_if_interrupted(todo.len())?;
@@ -332,7 +332,7 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
         .filter(|&j| bounds_of(&plan.jobs[j]).is_some())
         .collect();
     pool.install(|| {
-        exec.run_all(&mc_ready, |job, cp| {
+        exec.run_all(&mc_ready, |job, cp, _| {
             let JobKind::MonteCarlo { batch, samples } = &job.kind else {
                 unreachable!("phase 2 runs Monte Carlo jobs only")
             };
@@ -426,6 +426,10 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
     Ok(summary)
 }
 
+/// The step maps of a case, tabulated by the first of its FRF jobs to
+/// need them and shared by the others.
+type SharedMaps = Arc<OnceLock<Option<StepMaps>>>;
+
 /// Runs jobs on the current rayon pool, saving each result as it finishes.
 struct Executor<'a> {
     plan: &'a Plan,
@@ -434,6 +438,10 @@ struct Executor<'a> {
     done: AtomicUsize,
     timings: Mutex<HashMap<usize, f64>>,
     failures: Mutex<Vec<(usize, Error)>>,
+    /// Per owner case: its maps and how many of its FRF jobs have yet to
+    /// finish (the maps are dropped with the last, so a sweep holds the
+    /// maps of the cases in progress only).
+    maps: Mutex<HashMap<(usize, usize), (SharedMaps, usize)>>,
 }
 
 impl<'a> Executor<'a> {
@@ -445,28 +453,91 @@ impl<'a> Executor<'a> {
             done: AtomicUsize::new(0),
             timings: Mutex::new(HashMap::new()),
             failures: Mutex::new(Vec::new()),
+            maps: Mutex::new(HashMap::new()),
         }
     }
 
-    /// Runs `jobs` (largest first, for balance) until all are done, a stop
-    /// is requested, or a job fails (then no new job starts).
+    /// The shared maps of FRF job `job`'s case (`None` for other jobs),
+    /// counting the job as a user until [`Self::release_maps`].
+    fn maps_of(&self, job: &Job) -> Option<SharedMaps> {
+        let all = self.maps.lock().expect("no panic holding the maps");
+        all.get(&job.owner)
+            .filter(|_| matches!(job.kind, JobKind::Frf { .. }))
+            .map(|(m, _)| m.clone())
+    }
+
+    /// Counts one of `job`'s case's FRF jobs as finished with the maps.
+    fn release_maps(&self, job: &Job) {
+        if !matches!(job.kind, JobKind::Frf { .. }) {
+            return;
+        }
+        let mut all = self.maps.lock().expect("no panic holding the maps");
+        if let Some((_, users)) = all.get_mut(&job.owner) {
+            *users -= 1;
+            if *users == 0 {
+                all.remove(&job.owner);
+            }
+        }
+    }
+
+    /// Runs `jobs` (largest first, for balance; a case's FRF jobs next to
+    /// each other, so few cases hold maps at once) until all are done, a
+    /// stop is requested, or a job fails (then no new job starts). `work`
+    /// gets the job's case's step maps for an exact FRF job when the case
+    /// takes them ([`crate::solve::maps_for`]).
     fn run_all(
         &self,
         jobs: &[usize],
-        work: impl Fn(&Job, &plan::CasePlan) -> Result<crate::store::Blob> + Sync,
+        work: impl Fn(&Job, &plan::CasePlan, Option<&StepMaps>) -> Result<crate::store::Blob> + Sync,
     ) {
+        let is_frf = |j: usize| matches!(self.plan.jobs[j].kind, JobKind::Frf { .. });
+        // Sort key: an FRF job takes its case's largest chunk cost, so the
+        // smaller last chunk stays with its case.
+        let mut group_cost: HashMap<(usize, usize), f64> = HashMap::new();
+        {
+            let mut maps = self.maps.lock().expect("no panic holding the maps");
+            for &j in jobs.iter().filter(|&&j| is_frf(j)) {
+                let job = &self.plan.jobs[j];
+                let c = group_cost.entry(job.owner).or_insert(0.0);
+                *c = c.max(job.cost);
+                maps.entry(job.owner)
+                    .or_insert_with(|| (Arc::new(OnceLock::new()), 0))
+                    .1 += 1;
+            }
+        }
+        let key = |j: usize| {
+            let job = &self.plan.jobs[j];
+            match is_frf(j) {
+                true => (group_cost[&job.owner], Some(job.owner)),
+                false => (job.cost, None),
+            }
+        };
         let mut order = jobs.to_vec();
-        order.sort_by(|a, b| self.plan.jobs[*b].cost.total_cmp(&self.plan.jobs[*a].cost));
+        order.sort_by(|&a, &b| {
+            let (ka, kb) = (key(a), key(b));
+            kb.0.total_cmp(&ka.0).then(ka.1.cmp(&kb.1))
+        });
         order.par_iter().for_each(|&j| {
             // A solver failure stops only its own job; an I/O failure (disk
             // full, folder gone) stops every job not yet started.
+            let job = &self.plan.jobs[j];
             if interrupt::requested() || self.io_failure().is_some() {
+                self.release_maps(job);
                 return;
             }
-            let job = &self.plan.jobs[j];
             let cp = &self.plan.studies[job.owner.0].cases[job.owner.1];
             let t = Instant::now();
-            let result = work(job, cp).and_then(|blob| {
+            let shared = self.maps_of(job);
+            let maps = shared.as_ref().and_then(|m| {
+                m.get_or_init(|| {
+                    let r = cp.spectral();
+                    crate::solve::maps_for(&r.system, &r.schedule, &r.observables(), r.method, true)
+                })
+                .as_ref()
+            });
+            let result = work(job, cp, maps);
+            self.release_maps(job);
+            let result = result.and_then(|blob| {
                 let seconds = t.elapsed().as_secs_f64();
                 self.store.save(record_of(job, seconds), &blob)?;
                 Ok(seconds)

@@ -103,8 +103,8 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
         .partition(|&&j| matches!(plan.jobs[j].kind, JobKind::MonteCarlo { .. }));
     let exec = Executor::new(&plan, &store, &bars);
     pool.install(|| {
-        exec.run_all(&spectral_todo, |job, cp| {
-            execute::run_case_job(&job.kind, cp)
+        exec.run_all(&spectral_todo, |job, cp, maps| {
+            execute::run_case_job(&job.kind, cp, maps)
         })
     });
     exec.stop_if_interrupted(todo.len())?;
@@ -139,7 +139,7 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
         .filter(|j| bounds.contains_key(&plan.jobs[*j].owner))
         .collect();
     pool.install(|| {
-        exec.run_all(&mc_ready, |job, cp| {
+        exec.run_all(&mc_ready, |job, cp, _| {
             let JobKind::MonteCarlo { batch, samples } = &job.kind else {
                 unreachable!("only Monte Carlo jobs are ready here")
             };

@@ -14,6 +14,7 @@ use super::lti::vehicle_on_rigid_track;
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
+use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, tabulate};
 use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
 
@@ -324,13 +325,45 @@ impl HarmonicStages {
     }
 }
 
-/// The exact coupled system driven by the harmonic track input.
-struct ExactFrf<'a> {
-    sys: &'a System,
-    stages: HarmonicStages,
+/// Where a harmonic-input system takes each RK4 stage's configuration and
+/// track input from: the track waves of a chunk ([`HarmonicStages`]), or
+/// unit inputs for tabulating step maps ([`UnitStages`]).
+pub(crate) trait StageSource {
+    /// Readies stage `k` at time `t` (see [`Staged::prepare`]).
+    fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64);
+    /// Configuration and track input of prepared stage `k`.
+    fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>);
 }
 
-impl Staged for ExactFrf<'_> {
+impl StageSource for HarmonicStages {
+    fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
+        HarmonicStages::prepare(self, sys, k, t, side)
+    }
+
+    #[inline(always)]
+    fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
+        HarmonicStages::stage(self, k)
+    }
+}
+
+impl StageSource for UnitStages {
+    fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
+        UnitStages::prepare(self, sys, k, t, side)
+    }
+
+    #[inline(always)]
+    fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
+        UnitStages::stage(self, k)
+    }
+}
+
+/// The exact coupled system driven by the track input of `stages`.
+struct ExactFrf<'a, I> {
+    sys: &'a System,
+    stages: I,
+}
+
+impl<I: StageSource> Staged for ExactFrf<'_, I> {
     fn prepare(&mut self, k: usize, t: f64, side: f64) {
         self.stages.prepare(self.sys, k, t, side);
     }
@@ -404,5 +437,124 @@ pub fn solve_exact(
             }
         },
     );
+    out
+}
+
+/// The exact system on unit inputs, with its outputs: what [`exact_maps`]
+/// tabulates.
+struct ExactUnits<'a> {
+    frf: ExactFrf<'a, UnitStages>,
+    observables: &'a [Observable],
+    cfg: Configuration,
+    scratch: Vec<f64>,
+}
+
+impl Staged for ExactUnits<'_> {
+    fn prepare(&mut self, k: usize, t: f64, side: f64) {
+        self.frf.prepare(k, t, side);
+    }
+
+    fn scratch_rows(&self) -> usize {
+        self.frf.scratch_rows()
+    }
+
+    #[inline(always)]
+    fn accelerations<const W: usize>(
+        &self,
+        k: usize,
+        first: usize,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
+    ) {
+        self.frf
+            .accelerations::<W>(k, first, u, v, s_in, scratch, sink);
+    }
+}
+
+impl Tabulable for ExactUnits<'_> {
+    fn dofs(&self) -> usize {
+        self.frf.sys.n_dofs()
+    }
+
+    fn units(&mut self) -> &mut UnitStages {
+        &mut self.frf.stages
+    }
+
+    fn output_rows(&self) -> usize {
+        self.observables.len()
+    }
+
+    fn outputs(
+        &mut self,
+        t: f64,
+        side: f64,
+        u: &[f64],
+        v: &[f64],
+        exc: Excitation<'_>,
+        lanes: usize,
+        out: &mut [f64],
+    ) {
+        let sys = self.frf.sys;
+        sys.configure(t, side, &mut self.cfg);
+        let mut a = vec![0.0; sys.n_dofs() * lanes];
+        let mut forces = vec![0.0; sys.n_wheels() * lanes];
+        sys.accelerations(
+            &self.cfg,
+            u,
+            v,
+            exc,
+            lanes,
+            &mut a,
+            Some(&mut forces),
+            &mut self.scratch,
+        );
+        for (o, obs) in self.observables.iter().enumerate() {
+            let row = &mut out[o * lanes..(o + 1) * lanes];
+            obs.evaluate(sys, u, v, &a, &forces, lanes, false, row);
+        }
+    }
+}
+
+/// The step maps of the exact solve of `sys` over `schedule` with outputs
+/// `observables` (see [`super::step_map`]); with `parallel`, tabulated on
+/// rayon.
+pub fn exact_maps(
+    sys: &System,
+    schedule: &Schedule,
+    observables: &[Observable],
+    parallel: bool,
+) -> StepMaps {
+    let make = || ExactUnits {
+        frf: ExactFrf {
+            sys,
+            stages: UnitStages::new(sys, schedule.grid.step),
+        },
+        observables,
+        cfg: sys.new_configuration(),
+        scratch: Vec::new(),
+    };
+    tabulate(sys, schedule, make, parallel)
+}
+
+/// [`solve_exact`] through the tabulated maps of [`exact_maps`] (the same
+/// results to rounding).
+pub fn solve_exact_with(
+    maps: &StepMaps,
+    sys: &System,
+    schedule: &Schedule,
+    freqs_hz: &[f64],
+    observables: &[Observable],
+) -> FrfChunk {
+    let lanes = 2 * freqs_hz.len();
+    let mut out = FrfChunk::zeros(freqs_hz, schedule.grid.len(), observables.len());
+    let (u, v) = initial_state(sys, freqs_hz);
+    maps.run(&HarmonicInput::new(sys, freqs_hz), &u, &v, |n, rows| {
+        for o in 0..observables.len() {
+            out.store(o, n, &rows[o * lanes..(o + 1) * lanes]);
+        }
+    });
     out
 }

@@ -10,12 +10,14 @@ pub mod moving_force;
 pub mod perturbation;
 pub mod rk4;
 pub mod schedule;
+pub mod step_map;
 pub mod step_rule;
 
-pub use frf::{FrfChunk, solve_exact};
+pub use frf::{FrfChunk, exact_maps, solve_exact, solve_exact_with};
 pub use mean::{MeanResponse, solve_mean};
 pub use perturbation::{PerturbationFigures, solve_perturbation};
 pub use schedule::{Schedule, TimeGrid};
+pub use step_map::{StepMaps, tabulation_pays};
 
 use rk4::{Rk4, Staged};
 
@@ -49,19 +51,39 @@ pub enum Method {
     Perturbation { order: usize },
 }
 
-/// Solves one chunk of frequencies by `method`.
+/// Solves one chunk of frequencies by `method`; the exact method through
+/// `maps` when given (tabulated by [`exact_maps`] for the same system,
+/// schedule and observables).
 pub fn solve_chunk(
     sys: &crate::model::System,
     schedule: &Schedule,
     freqs_hz: &[f64],
     observables: &[crate::model::Observable],
     method: Method,
+    maps: Option<&StepMaps>,
 ) -> (FrfChunk, Option<PerturbationFigures>) {
-    match method {
-        Method::Exact => (solve_exact(sys, schedule, freqs_hz, observables), None),
-        Method::Perturbation { order } => {
+    match (method, maps) {
+        (Method::Exact, Some(m)) => (
+            solve_exact_with(m, sys, schedule, freqs_hz, observables),
+            None,
+        ),
+        (Method::Exact, None) => (solve_exact(sys, schedule, freqs_hz, observables), None),
+        (Method::Perturbation { order }, _) => {
             let (c, f) = solve_perturbation(sys, schedule, freqs_hz, observables, order);
             (c, Some(f))
         }
     }
+}
+
+/// The step maps `method` takes on this case, when it takes any
+/// ([`tabulation_pays`]); `parallel` as in [`exact_maps`].
+pub fn maps_for(
+    sys: &crate::model::System,
+    schedule: &Schedule,
+    observables: &[crate::model::Observable],
+    method: Method,
+    parallel: bool,
+) -> Option<StepMaps> {
+    (method == Method::Exact && tabulation_pays(sys, schedule))
+        .then(|| exact_maps(sys, schedule, observables, parallel))
 }

@@ -1,0 +1,879 @@
+//! Tabulated step maps: the harmonic-input solves as one linear map per
+//! output step, shared by every frequency.
+//!
+//! Classical RK4 applied to `ẏ = A(t) y + B(t) p(t)` over the substeps of an
+//! output interval `[t_n, t_{n+1}]` is linear in the state at `t_n` and in
+//! the input at the interval's stage times `τ_j`:
+//!
+//! ```text
+//! y_{n+1} = Φ_n y_n + Σ_j Γ_{n,j} p(τ_j)
+//! ```
+//!
+//! `A(t)`, `B(t)` are real and the same for every frequency, so `Φ_n`, `Γ_n`
+//! are tabulated once per case, by RK4 itself on unit states and unit inputs
+//! ([`tabulate`]). Every frequency's step is then a dense product over the
+//! states the step couples, which runs at the machine's multiply–add rate
+//! instead of the sparse operator's load-bound one, and gives RK4's result
+//! to rounding (the map is the RK4 step, evaluated in another order).
+//!
+//! Only the wheel–rail contact carries the track into the equations, as
+//! `k_c r_i + c_c ṙ_i = k_c (1 + jω c_c/k_c) r_i` for a track wave, so one
+//! input per wheel and stage time suffices: the response to `r_i = 1`,
+//! `ṙ_i = 0`, driven by `p_i = (1 + jω c_c/k_c) r_i` ([`HarmonicInput`]).
+//!
+//! The maps' sparsity is found, not assumed: the states are grouped into
+//! the connected components of each map's nonzero pattern (a span with no
+//! wheel on it is a set of free oscillators, two states each), rows are
+//! packed in panels of up to [`PANEL`] rows within a component, and each
+//! panel lists only the operand rows it reads.
+
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+use super::rk4::{Rk4, Staged};
+use super::schedule::{Schedule, Substep};
+use crate::model::operator::{BLOCK, per_block, row_mut};
+use crate::model::{Configuration, Excitation, System};
+
+/// Rows per panel of the product kernel: six rows of a 16-lane block are
+/// twelve AVX-512 accumulators, two loads per six multiply–adds.
+pub const PANEL: usize = 6;
+
+/// One panel: `n_rows` destination rows and the operand rows they read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PanelHead {
+    rows: u32,
+    n_rows: u32,
+    ops: u32,
+    n_ops: u32,
+    coef: u32,
+    /// The largest operand row (bounds the kernel's reads).
+    max_op: u32,
+}
+
+/// Rows of a linear map packed for [`Packed::apply`]: `out[row] = Σ coef ·
+/// x[op]` over each panel's operand list, in list order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Packed {
+    panels: Vec<PanelHead>,
+    rows: Vec<u32>,
+    ops: Vec<u32>,
+    /// Per panel, `n_ops × n_rows` coefficients, operand-major.
+    coef: Vec<f64>,
+}
+
+impl Packed {
+    /// Packs the dense `n_rows × n_cols` matrix `m` (row-major). Row `r`
+    /// goes to destination row `dest[r]`, column `c` reads operand row
+    /// `op_of[c]`; rows are grouped by `groups` (each a list of row
+    /// indices), and exact zeros are skipped.
+    fn new(m: &[f64], n_cols: usize, dest: &[u32], op_of: &[u32], groups: &[Vec<usize>]) -> Self {
+        let mut p = Packed::default();
+        for g in groups {
+            for chunk in g.chunks(PANEL) {
+                let mut used = vec![false; n_cols];
+                for &r in chunk {
+                    for (u, &x) in used.iter_mut().zip(&m[r * n_cols..(r + 1) * n_cols]) {
+                        *u |= x != 0.0;
+                    }
+                }
+                let used: Vec<usize> = (0..n_cols).filter(|&c| used[c]).collect();
+                p.panels.push(PanelHead {
+                    rows: p.rows.len() as u32,
+                    n_rows: chunk.len() as u32,
+                    ops: p.ops.len() as u32,
+                    n_ops: used.len() as u32,
+                    coef: p.coef.len() as u32,
+                    max_op: used.iter().map(|&c| op_of[c]).max().unwrap_or(0),
+                });
+                p.rows.extend(chunk.iter().map(|&r| dest[r]));
+                for &c in &used {
+                    p.ops.push(op_of[c]);
+                    p.coef.extend(chunk.iter().map(|&r| m[r * n_cols + c]));
+                }
+            }
+        }
+        p
+    }
+
+    /// Multiply–adds per lane.
+    fn work(&self) -> usize {
+        self.coef.len()
+    }
+
+    fn bytes(&self) -> usize {
+        self.coef.len() * 8 + (self.ops.len() + self.rows.len()) * 4 + self.panels.len() * 20
+    }
+
+    /// `out[row] = Σ coef · x[op]` for lanes `first .. first + W` (rows of
+    /// stride `stride` in both buffers).
+    #[inline(always)]
+    fn apply<const W: usize>(&self, x: &[f64], out: &mut [f64], stride: usize, first: usize) {
+        for p in &self.panels {
+            match p.n_rows {
+                6 => self.panel::<6, W>(p, x, out, stride, first),
+                5 => self.panel::<5, W>(p, x, out, stride, first),
+                4 => self.panel::<4, W>(p, x, out, stride, first),
+                3 => self.panel::<3, W>(p, x, out, stride, first),
+                2 => self.panel::<2, W>(p, x, out, stride, first),
+                _ => self.panel::<1, W>(p, x, out, stride, first),
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn panel<const R: usize, const W: usize>(
+        &self,
+        p: &PanelHead,
+        x: &[f64],
+        out: &mut [f64],
+        stride: usize,
+        first: usize,
+    ) {
+        let ops = &self.ops[p.ops as usize..][..p.n_ops as usize];
+        let coef = &self.coef[p.coef as usize..][..R * p.n_ops as usize];
+        let (coef, _) = coef.as_chunks::<R>();
+        let x = &x[first..];
+        // Every operand row of the panel is at most `max_op`, so one check
+        // here covers the reads of the loop (whose per-operand checks would
+        // otherwise cost a third of its instructions).
+        assert!(
+            (p.max_op as usize) * stride + W <= x.len(),
+            "operand rows in the buffer"
+        );
+        let mut acc = [[0.0f64; W]; R];
+        for (&o, c) in ops.iter().zip(coef) {
+            // SAFETY: `o <= max_op`, checked against `x.len()` above.
+            let xr: &[f64; W] = unsafe { &*x.as_ptr().add(o as usize * stride).cast() };
+            for r in 0..R {
+                for l in 0..W {
+                    acc[r][l] = c[r].mul_add(xr[l], acc[r][l]);
+                }
+            }
+        }
+        let rows = &self.rows[p.rows as usize..][..R];
+        let out = &mut out[first..];
+        for r in 0..R {
+            *row_mut::<W>(out, rows[r] as usize, stride) = acc[r];
+        }
+    }
+}
+
+/// One output interval's map.
+#[derive(Debug, Clone, PartialEq)]
+struct StepMap {
+    /// Index of the interval's stage-time offsets in [`StepMaps::patterns`].
+    pattern: usize,
+    map: Packed,
+}
+
+/// The tabulated maps of one case: per output interval the state map, per
+/// output time the output rows.
+///
+/// Operand rows of the lane buffers: the states `0 .. states` (`u` rows,
+/// then `v` rows, of the possibly stacked system), then the interval's
+/// inputs (`states + j·wheels + i`: wheel `i` at stage time `j`), then the
+/// inputs at the output time (`states + max_inputs + i`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepMaps {
+    dofs: usize,
+    states: usize,
+    wheels: usize,
+    max_inputs: usize,
+    output_rows: usize,
+    /// Distinct stage-time offsets `τ_j − t_n` of the intervals.
+    patterns: Vec<Vec<f64>>,
+    steps: Vec<StepMap>,
+    outputs: Vec<Packed>,
+    step: f64,
+}
+
+/// A harmonic-input system whose maps [`tabulate`] can tabulate: a
+/// [`Staged`] system driven by [`UnitStages`].
+pub(crate) trait Tabulable: Staged {
+    /// DOFs of the (stacked) state.
+    fn dofs(&self) -> usize;
+    fn units(&mut self) -> &mut UnitStages;
+    /// Rows of [`Self::outputs`].
+    fn output_rows(&self) -> usize;
+    /// The outputs of every lane at output time `t` (configured at `side`)
+    /// into `out[row * lanes + l]`, the track input of lane `l` being
+    /// `exc`'s (`r`, `ṙ`).
+    #[allow(clippy::too_many_arguments)]
+    fn outputs(
+        &mut self,
+        t: f64,
+        side: f64,
+        u: &[f64],
+        v: &[f64],
+        exc: Excitation<'_>,
+        lanes: usize,
+        out: &mut [f64],
+    );
+}
+
+/// Unit track inputs: at each stage time, `r_i = 1` on the lane of wheel
+/// `i` and that time, zero elsewhere; `ṙ = 0`.
+#[derive(Debug, Clone)]
+pub(crate) struct UnitStages {
+    cfg: [Configuration; 3],
+    r: [Vec<f64>; 3],
+    zero: Vec<f64>,
+    lanes: usize,
+    first_input: usize,
+    wheels: usize,
+    times: Vec<f64>,
+    tol: f64,
+}
+
+impl UnitStages {
+    pub fn new(sys: &System, step: f64) -> Self {
+        UnitStages {
+            cfg: std::array::from_fn(|_| sys.new_configuration()),
+            r: std::array::from_fn(|_| Vec::new()),
+            zero: Vec::new(),
+            lanes: 0,
+            first_input: 0,
+            wheels: sys.n_wheels(),
+            times: Vec::new(),
+            tol: TIME_TOL * step,
+        }
+    }
+
+    /// Lanes `first_input + j·wheels + i` carry wheel `i`'s unit input at
+    /// `times[j]`.
+    fn reset(&mut self, lanes: usize, first_input: usize, times: &[f64]) {
+        let len = self.wheels * lanes;
+        for r in &mut self.r {
+            r.clear();
+            r.resize(len, 0.0);
+        }
+        self.zero.clear();
+        self.zero.resize(len, 0.0);
+        self.lanes = lanes;
+        self.first_input = first_input;
+        self.times.clear();
+        self.times.extend_from_slice(times);
+    }
+
+    /// Readies stage `k` at time `t` (see [`Staged::prepare`]).
+    pub fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
+        sys.configure(t, side, &mut self.cfg[k]);
+        let j = self
+            .times
+            .iter()
+            .position(|&s| (s - t).abs() <= self.tol)
+            .expect("every stage time is one of the interval's");
+        let (lanes, w) = (self.lanes, self.wheels);
+        let r = &mut self.r[k];
+        r.fill(0.0);
+        for i in 0..w {
+            r[i * lanes + self.first_input + j * w + i] = 1.0;
+        }
+    }
+
+    /// Configuration and input of prepared stage `k`.
+    #[inline(always)]
+    pub fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
+        (
+            &self.cfg[k],
+            Excitation {
+                r: Some(&self.r[k]),
+                r_dot: Some(&self.zero),
+                stride: self.lanes,
+                static_loads: false,
+            },
+        )
+    }
+}
+
+/// Stage times closer than this many output steps are one input.
+const TIME_TOL: f64 = 1e-9;
+
+/// The distinct stage times of one output interval, in order.
+fn stage_times(interval: &[Substep], tol: f64) -> Vec<f64> {
+    let mut ts: Vec<f64> = Vec::with_capacity(2 * interval.len() + 1);
+    for s in interval {
+        for t in [s.t, s.t + 0.5 * s.h, s.t + s.h] {
+            if ts.last().is_none_or(|&l| (l - t).abs() > tol) {
+                ts.push(t);
+            }
+        }
+    }
+    ts
+}
+
+/// `n` rounded up to whole blocks, so that tabulation runs full blocks only.
+fn padded(n: usize) -> usize {
+    n.div_ceil(BLOCK) * BLOCK
+}
+
+/// Unit states: lane `d` has `u_d = 1`, lane `dofs + d` has `v_d = 1`.
+fn unit_states(dofs: usize, lanes: usize) -> (Vec<f64>, Vec<f64>) {
+    let (mut u, mut v) = (Vec::new(), Vec::new());
+    unit_states_into(dofs, lanes, &mut u, &mut v);
+    (u, v)
+}
+
+/// [`unit_states`] into reused buffers.
+fn unit_states_into(dofs: usize, lanes: usize, u: &mut Vec<f64>, v: &mut Vec<f64>) {
+    for x in [&mut *u, &mut *v] {
+        x.clear();
+        x.resize(dofs * lanes, 0.0);
+    }
+    for d in 0..dofs {
+        u[d * lanes + d] = 1.0;
+        v[d * lanes + dofs + d] = 1.0;
+    }
+}
+
+/// A tabulating worker's system, integrator and buffers.
+struct Worker<S> {
+    system: S,
+    rk: Rk4,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    m: Vec<f64>,
+}
+
+/// Rows grouped by the connected components of the nonzero pattern of the
+/// `n × n_cols` matrix `m`, whose first `n` columns are the rows' own
+/// states and the rest inputs. Components in order of their first row.
+fn components(m: &[f64], n: usize, n_cols: usize) -> Vec<Vec<usize>> {
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut parent: Vec<usize> = (0..n_cols).collect();
+    for (r, row) in m.chunks_exact(n_cols).take(n).enumerate() {
+        let mut root = find(&mut parent, r);
+        // Column c is state c (c < n) or an input, node c either way.
+        for (c, _) in row.iter().enumerate().filter(|(_, x)| **x != 0.0) {
+            let other = find(&mut parent, c);
+            if other != root {
+                let (lo, hi) = (root.min(other), root.max(other));
+                parent[hi] = lo;
+                root = lo;
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut slot = vec![usize::MAX; n_cols];
+    for r in 0..n {
+        let root = find(&mut parent, r);
+        if slot[root] == usize::MAX {
+            slot[root] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[slot[root]].push(r);
+    }
+    groups
+}
+
+/// How many times more multiply–adds per lane the dense product of the
+/// maps may take than the sparse RK4 operator it replaces and still win:
+/// the product runs at 1.2–1.6 AVX-512 multiply–adds per cycle on our
+/// machine, the operator at about 0.46 (BENCHMARKS.md, session 5).
+const DENSE_ADVANTAGE: f64 = 2.5;
+
+/// The most memory the maps of one case may take (bytes).
+const MAP_BUDGET: f64 = 256e6;
+
+/// Whether the exact solve of `sys` over `schedule` runs through tabulated
+/// step maps, decided from the model before any work: the states each
+/// interval couples (the vehicle's and those of the modes any wheel
+/// touches) make a dense product of about `m(m + wheels·stage times)`
+/// multiply–adds per lane, against about `10·n` per RK4 stage for the
+/// sparse operator of `n` DOFs. Deterministic, so a resumed run takes the
+/// same path.
+pub fn tabulation_pays(sys: &System, schedule: &Schedule) -> bool {
+    let n = sys.n_dofs() as f64;
+    let nv = sys.vehicle.n_dofs();
+    let wheels = sys.n_wheels();
+    let tol = TIME_TOL * schedule.grid.step;
+    let mut touched = vec![false; sys.bridge.n_modes()];
+    let (mut dense, mut sparse) = (0.0, 0.0);
+    for iv in &schedule.intervals {
+        touched.fill(false);
+        for s in iv {
+            for i in 0..wheels {
+                if let Some(span) = sys.bridge.span_at(sys.wheel_position(i, s.side())) {
+                    let (first, len) = sys.bridge.touched(span);
+                    touched[first..first + len].fill(true);
+                }
+            }
+        }
+        let m = 2.0 * (nv + touched.iter().filter(|&&t| t).count()) as f64;
+        let inputs = (wheels * stage_times(iv, tol).len()) as f64;
+        dense += m * (m + inputs) + 4.0 * touched.iter().filter(|&&t| !t).count() as f64;
+        sparse += iv.len() as f64 * 4.0 * 10.0 * n;
+    }
+    dense <= DENSE_ADVANTAGE * sparse && dense * 8.0 <= MAP_BUDGET
+}
+
+/// One tabulated item: an interval's stage-time offsets and map, or an
+/// output time's rows.
+enum Tabulated {
+    Step((Vec<f64>, Packed)),
+    Output(Packed),
+}
+
+/// `[work(w, 0), …, work(w, n − 1)]` on `threads` scoped threads, each with
+/// its own `init()` state, items claimed in small batches from a shared
+/// counter.
+///
+/// Plain threads, not rayon: a caller may tabulate inside a rayon job while
+/// other jobs of the same pool wait for the result, and a rayon join here
+/// could run one of those waiting jobs on this thread (a deadlock).
+fn spread<W, T: Send>(
+    threads: usize,
+    n: usize,
+    init: impl Fn() -> W + Sync,
+    work: impl Fn(&mut W, usize) -> T + Sync,
+) -> Vec<T> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    const BATCH: usize = 16;
+    let next = AtomicUsize::new(0);
+    let run = || {
+        let mut w = init();
+        let mut done = Vec::new();
+        loop {
+            let start = next.fetch_add(BATCH, Ordering::Relaxed);
+            if start >= n {
+                break done;
+            }
+            for i in start..(start + BATCH).min(n) {
+                done.push((i, work(&mut w, i)));
+            }
+        }
+    };
+    let mut all: Vec<(usize, T)> = if threads <= 1 {
+        run()
+    } else {
+        std::thread::scope(|s| {
+            let helpers: Vec<_> = (1..threads).map(|_| s.spawn(run)).collect();
+            let mut all = run();
+            for h in helpers {
+                all.extend(h.join().expect("a tabulating thread does not panic"));
+            }
+            all
+        })
+    };
+    all.sort_by_key(|(i, _)| *i);
+    all.into_iter().map(|(_, t)| t).collect()
+}
+
+/// Tabulates the step and output maps of `system` (made by `make`, one per
+/// worker) over `schedule`; with `parallel`, on as many threads as the
+/// current rayon pool has.
+pub(crate) fn tabulate<S: Tabulable>(
+    sys: &System,
+    schedule: &Schedule,
+    make: impl Fn() -> S + Sync,
+    parallel: bool,
+) -> StepMaps {
+    let probe = make();
+    let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
+    let scratch_rows = probe.scratch_rows();
+    drop(probe);
+    let states = 2 * dofs;
+    let wheels = sys.n_wheels();
+    let step = schedule.grid.step;
+    let tol = TIME_TOL * step;
+    let times: Vec<Vec<f64>> = schedule
+        .intervals
+        .iter()
+        .map(|iv| stage_times(iv, tol))
+        .collect();
+    let max_inputs = times.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
+
+    let identity: Vec<u32> = (0..(states + max_inputs).max(output_rows) as u32).collect();
+    let step_map = |w: &mut Worker<S>, n: usize| {
+        let ts = &times[n];
+        let n_cols = states + ts.len() * wheels;
+        let lanes = padded(n_cols);
+        w.system.units().reset(lanes, states, ts);
+        unit_states_into(dofs, lanes, &mut w.u, &mut w.v);
+        for &sub in &schedule.intervals[n] {
+            w.rk.step(&mut w.system, sub, lanes, &mut w.u, &mut w.v);
+        }
+        // Row r of the map: state r after the interval, one column per lane.
+        w.m.clear();
+        for r in 0..states {
+            let src = if r < dofs {
+                &w.u[r * lanes..]
+            } else {
+                &w.v[(r - dofs) * lanes..]
+            };
+            w.m.extend_from_slice(&src[..n_cols]);
+        }
+        let groups = components(&w.m, states, n_cols);
+        let t0 = schedule.grid.time(n);
+        (
+            ts.iter().map(|&t| t - t0).collect::<Vec<f64>>(),
+            Packed::new(&w.m, n_cols, &identity, &identity, &groups),
+        )
+    };
+    let output_map = |w: &mut Worker<S>, n: usize| {
+        let system = &mut w.system;
+        let n_cols = states + wheels;
+        let lanes = padded(n_cols);
+        let (u, v) = unit_states(dofs, lanes);
+        let mut r = vec![0.0; wheels * lanes];
+        for i in 0..wheels {
+            r[i * lanes + states + i] = 1.0;
+        }
+        let zero = vec![0.0; wheels * lanes];
+        let exc = Excitation {
+            r: Some(&r),
+            r_dot: Some(&zero),
+            stride: lanes,
+            static_loads: false,
+        };
+        let mut out = vec![0.0; output_rows * lanes];
+        let t = schedule.grid.time(n);
+        system.outputs(t, schedule.output_side(n), &u, &v, exc, lanes, &mut out);
+        let mut m = vec![0.0; output_rows * n_cols];
+        for o in 0..output_rows {
+            m[o * n_cols..(o + 1) * n_cols].copy_from_slice(&out[o * lanes..][..n_cols]);
+        }
+        let op_of: Vec<u32> = (0..states as u32)
+            .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
+            .collect();
+        Packed::new(&m, n_cols, &identity, &op_of, &[(0..output_rows).collect()])
+    };
+    let init = || Worker {
+        system: make(),
+        rk: Rk4::new(dofs, scratch_rows),
+        u: Vec::new(),
+        v: Vec::new(),
+        m: Vec::new(),
+    };
+    let n_steps = schedule.intervals.len();
+    let n_out = schedule.grid.len();
+    let threads = if parallel {
+        rayon::current_num_threads()
+    } else {
+        1
+    };
+    let (raw_steps, outputs) = spread(threads, n_steps + n_out, init, |w, i| {
+        if i < n_steps {
+            Tabulated::Step(step_map(w, i))
+        } else {
+            Tabulated::Output(output_map(w, i - n_steps))
+        }
+    })
+    .into_iter()
+    .fold((Vec::new(), Vec::new()), |(mut st, mut ou), t| {
+        match t {
+            Tabulated::Step(s) => st.push(s),
+            Tabulated::Output(o) => ou.push(o),
+        }
+        (st, ou)
+    });
+    let mut patterns: Vec<Vec<f64>> = Vec::new();
+    let steps = raw_steps
+        .into_iter()
+        .map(|(offsets, map)| {
+            let same = |p: &Vec<f64>| {
+                p.len() == offsets.len()
+                    && p.iter().zip(&offsets).all(|(a, b)| (a - b).abs() <= tol)
+            };
+            let pattern = match patterns.iter().position(same) {
+                Some(i) => i,
+                None => {
+                    patterns.push(offsets);
+                    patterns.len() - 1
+                }
+            };
+            StepMap { pattern, map }
+        })
+        .collect();
+    StepMaps {
+        dofs,
+        states,
+        wheels,
+        max_inputs,
+        output_rows,
+        patterns,
+        steps,
+        outputs,
+        step,
+    }
+}
+
+impl StepMaps {
+    /// Multiply–adds per lane of the whole solve (steps and outputs).
+    pub fn work(&self) -> usize {
+        self.steps.iter().map(|s| s.map.work()).sum::<usize>()
+            + self.outputs.iter().map(Packed::work).sum::<usize>()
+    }
+
+    /// Memory the maps hold (bytes).
+    pub fn bytes(&self) -> usize {
+        self.steps.iter().map(|s| s.map.bytes()).sum::<usize>()
+            + self.outputs.iter().map(Packed::bytes).sum::<usize>()
+    }
+
+    /// Output rows per output time.
+    pub fn output_rows(&self) -> usize {
+        self.output_rows
+    }
+
+    /// Runs every lane from the initial state `(u, v)` (rows of stride
+    /// `2·input.freqs()`, [`super::frf::initial_state`]'s layout, the
+    /// first `u.len()` DOFs of the state; the rest start at rest) and calls
+    /// `observe(n, rows)` with the output rows at every output time `t_n`
+    /// (`rows[row * lanes + l]`).
+    pub(crate) fn run(
+        &self,
+        input: &HarmonicInput,
+        u: &[f64],
+        v: &[f64],
+        mut observe: impl FnMut(usize, &[f64]),
+    ) {
+        let lanes = 2 * input.freqs();
+        let rows = self.states + self.max_inputs + self.wheels;
+        let mut x = vec![0.0; rows * lanes];
+        let mut y = vec![0.0; rows * lanes];
+        let given = u.len() / lanes.max(1);
+        x[..given * lanes].copy_from_slice(u);
+        x[self.dofs * lanes..(self.dofs + given) * lanes].copy_from_slice(v);
+        let mut out = vec![0.0; self.output_rows * lanes];
+        let rho = input.rotations(&self.patterns);
+        let mut phase = input.phase(self.step);
+        let out_inputs = self.states + self.max_inputs;
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                for n in 0..=self.steps.len() {
+                    input.write(phase.z(), None, &mut x[out_inputs * lanes..], lanes);
+                    per_block!(lanes, |first, W| self.outputs[n]
+                        .apply::<W>(&x, &mut out, lanes, first));
+                    observe(n, &out);
+                    let Some(s) = self.steps.get(n) else { break };
+                    input.write(
+                        phase.z(),
+                        Some(&rho[s.pattern]),
+                        &mut x[self.states * lanes..],
+                        lanes,
+                    );
+                    per_block!(lanes, |first, W| s.map.apply::<W>(&x, &mut y, lanes, first));
+                    // The inputs are rewritten before every use, so only the
+                    // state rows need to move to the next step's buffer.
+                    std::mem::swap(&mut x, &mut y);
+                    phase.advance();
+                }
+            },
+        );
+    }
+}
+
+/// The harmonic track input of a chunk of frequencies in the maps' form:
+/// `p_i(t) = (1 + jω c_c/k_c) e^{−jω e_i/v} e^{jωt}` per wheel `i`.
+#[derive(Debug, Clone)]
+pub(crate) struct HarmonicInput {
+    omega: Vec<f64>,
+    /// `(1 + jω c_c/k_c) e^{−jω e_i/v}` at `[i * freqs + j]`.
+    base: Vec<Complex64>,
+}
+
+impl HarmonicInput {
+    pub fn new(sys: &System, freqs_hz: &[f64]) -> Self {
+        let omega: Vec<f64> = freqs_hz.iter().map(|f| 2.0 * PI * f).collect();
+        let base = sys
+            .vehicle
+            .wheelsets
+            .iter()
+            .zip(&sys.contacts)
+            .flat_map(|(w, c)| {
+                let ratio = c.damping / c.stiffness;
+                omega.iter().map(move |&om| {
+                    Complex64::new(1.0, om * ratio)
+                        * Complex64::from_polar(1.0, -om * w.offset / sys.speed)
+                })
+            })
+            .collect();
+        HarmonicInput { omega, base }
+    }
+
+    fn freqs(&self) -> usize {
+        self.omega.len()
+    }
+
+    fn wheels(&self) -> usize {
+        self.base.len() / self.freqs().max(1)
+    }
+
+    /// `e^{jωτ}` of every pattern's offsets: `[pattern][j * freqs + f]`.
+    fn rotations(&self, patterns: &[Vec<f64>]) -> Vec<Vec<Complex64>> {
+        patterns
+            .iter()
+            .map(|p| {
+                p.iter()
+                    .flat_map(|&tau| {
+                        self.omega
+                            .iter()
+                            .map(move |&om| Complex64::from_polar(1.0, om * tau))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn phase(&self, step: f64) -> Phase {
+        Phase::new(&self.omega, step)
+    }
+
+    /// Writes `p_i(t)` (`z = e^{jωt}`) into rows `i` of `x` (stride `lanes`:
+    /// real parts in lanes `0..F`, imaginary parts in `F..2F`), or with
+    /// `rho`, `p_i(t + τ_j)` into rows `j·wheels + i`.
+    #[inline(always)]
+    fn write(&self, z: &[Complex64], rho: Option<&[Complex64]>, x: &mut [f64], lanes: usize) {
+        let (f, w) = (self.freqs(), self.wheels());
+        for i in 0..w {
+            let base = &self.base[i * f..][..f];
+            match rho {
+                None => {
+                    let row = &mut x[i * lanes..][..lanes];
+                    for j in 0..f {
+                        let p = base[j] * z[j];
+                        row[j] = p.re;
+                        row[f + j] = p.im;
+                    }
+                }
+                Some(rho) => {
+                    for (k, rho) in rho.chunks_exact(f).enumerate() {
+                        let row = &mut x[(k * w + i) * lanes..][..lanes];
+                        for j in 0..f {
+                            let p = base[j] * z[j] * rho[j];
+                            row[j] = p.re;
+                            row[f + j] = p.im;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `e^{jω t_n}` on the output grid, advanced by one rotation per step and
+/// recomputed exactly every [`RESYNC`] steps.
+struct Phase {
+    omega: Vec<f64>,
+    rot: Vec<Complex64>,
+    z: Vec<Complex64>,
+    n: usize,
+    step: f64,
+}
+
+/// Steps between exact recomputations of `e^{jωt}` (the drift of repeated
+/// rotation stays far below 1e-12).
+const RESYNC: usize = 64;
+
+impl Phase {
+    fn new(omega: &[f64], step: f64) -> Self {
+        Phase {
+            omega: omega.to_vec(),
+            rot: omega
+                .iter()
+                .map(|&om| Complex64::from_polar(1.0, om * step))
+                .collect(),
+            z: vec![Complex64::new(1.0, 0.0); omega.len()],
+            n: 0,
+            step,
+        }
+    }
+
+    fn z(&self) -> &[Complex64] {
+        &self.z
+    }
+
+    fn advance(&mut self) {
+        self.n += 1;
+        if self.n.is_multiple_of(RESYNC) {
+            let t = self.n as f64 * self.step;
+            for (z, &om) in self.z.iter_mut().zip(&self.omega) {
+                *z = Complex64::from_polar(1.0, om * t);
+            }
+        } else {
+            for (z, r) in self.z.iter_mut().zip(&self.rot) {
+                *z *= r;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::testing::paper_system;
+    use crate::model::{Observable, Quantity};
+    use crate::solve::frf::{exact_maps, solve_exact, solve_exact_with};
+    use crate::solve::schedule::TimeGrid;
+
+    fn outputs(sys: &System) -> Vec<Observable> {
+        vec![
+            Observable::Dof {
+                dof: 0,
+                quantity: Quantity::Acceleration,
+            },
+            Observable::bridge_point(sys, 0, 0.5, Quantity::Displacement),
+            Observable::bridge_point(sys, 1, 0.5, Quantity::Acceleration),
+            Observable::ContactForce { wheel: 3 },
+        ]
+    }
+
+    /// Over the first span's crossings (wheels entering spans 1 and 2, off
+    /// the bridge in front), the tabulated maps give the RK4 lane solve's
+    /// amplitudes to rounding, with a block remainder of lanes.
+    #[test]
+    fn maps_reproduce_the_rk4_solve() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.6, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let obs = outputs(&sys);
+        let freqs: Vec<f64> = (0..9).map(|j| 0.7 + 7.3 * j as f64).collect();
+        let rk4 = solve_exact(&sys, &sch, &freqs, &obs);
+        for parallel in [false, true] {
+            let maps = exact_maps(&sys, &sch, &obs, parallel);
+            let tab = solve_exact_with(&maps, &sys, &sch, &freqs, &obs);
+            for o in 0..obs.len() {
+                let range = o * grid.len() * freqs.len()..(o + 1) * grid.len() * freqs.len();
+                let peak = rk4.re[range.clone()]
+                    .iter()
+                    .chain(&rk4.im[range.clone()])
+                    .fold(0.0f64, |m, x| m.max(x.abs()));
+                let err = range
+                    .map(|i| {
+                        (rk4.re[i] - tab.re[i])
+                            .abs()
+                            .max((rk4.im[i] - tab.im[i]).abs())
+                    })
+                    .fold(0.0f64, f64::max);
+                assert!(err <= 1e-11 * peak, "output {o}: {err:e} of peak {peak:e}");
+            }
+        }
+    }
+
+    /// Free bridge modes are found as their own two-state components, and
+    /// the maps' work per lane is a fraction of a dense step.
+    #[test]
+    fn unloaded_spans_stay_separate() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.01, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let maps = exact_maps(&sys, &sch, &outputs(&sys), false);
+        // Wheel 1 on span 1 only: vehicle (20 states) + span 1 (10) coupled,
+        // spans 2 and 3 are ten free oscillators of two states.
+        let last = &maps.steps.last().expect("steps").map;
+        let sizes: Vec<u32> = last.panels.iter().map(|p| p.n_rows).collect();
+        assert_eq!(sizes.iter().sum::<u32>(), 50);
+        assert_eq!(sizes.iter().filter(|&&r| r == 2).count(), 10, "{sizes:?}");
+        let dense = 50 * (50 + 5 * 4);
+        assert!(last.work() < dense * 2 / 3, "{} of {dense}", last.work());
+    }
+}
