@@ -50,10 +50,42 @@ fn sd(r: &ResolvedCase, method: Method) -> f64 {
     s.sd[100]
 }
 
+/// σ at one time through the RK4 lane kernel, never the tabulated maps
+/// (the path `tabulation_pays` weighs them against), 2 threads.
+fn sd_lanes(r: &ResolvedCase, method: Method) -> f64 {
+    use rayon::prelude::*;
+    let spec = r.spectrum;
+    let obs = r.observables();
+    r.freqs
+        .chunks(vbi_study::plan::FRF_CHUNK)
+        .into_par_iter()
+        .map(|c| {
+            let f = &r.freqs.hz[c.clone()];
+            let psd: Vec<f64> = f
+                .iter()
+                .map(|&x| spec.temporal_per_hz(x, r.system.speed))
+                .collect();
+            let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &obs, method, None);
+            variance_share(&chunk, &psd, &r.freqs.weights[c])[100]
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
 #[divan::bench(sample_count = 5)]
 fn paper_exact(b: Bencher) {
     let r = paper();
     b.bench(|| sd(&r, Method::Exact));
+}
+
+/// The exact solve through the RK4 lane kernel (session 4's path), for the
+/// ratio against `paper_exact` in one run.
+#[divan::bench(sample_count = 5)]
+fn paper_exact_lanes(b: Bencher) {
+    let r = paper();
+    let (a, l) = (sd(&r, Method::Exact), sd_lanes(&r, Method::Exact));
+    assert!((a - l).abs() <= 1e-10 * l, "maps {a} against lanes {l}");
+    b.bench(|| sd_lanes(&r, Method::Exact));
 }
 
 /// Tabulating the exact solve's step maps of the paper case (2 threads).
@@ -93,6 +125,16 @@ fn paper_exact_stepping(b: Bencher, chunk: usize) {
 fn paper_perturbation_2(b: Bencher) {
     let r = paper();
     b.bench(|| sd(&r, Method::Perturbation { order: 2 }));
+}
+
+/// Perturbation order 2 through the RK4 lane kernel (session 4's path).
+#[divan::bench(sample_count = 3)]
+fn paper_perturbation_2_lanes(b: Bencher) {
+    let r = paper();
+    let method = Method::Perturbation { order: 2 };
+    let (a, l) = (sd(&r, method), sd_lanes(&r, method));
+    assert!((a - l).abs() <= 1e-10 * l, "maps {a} against lanes {l}");
+    b.bench(|| sd_lanes(&r, method));
 }
 
 #[divan::bench(sample_count = 10)]
@@ -366,6 +408,24 @@ fn scale_spans(b: Bencher, spans: usize) {
 /// apart; 15 bridge modes + 10 DOFs and 4 wheelsets per coach), 1 s window.
 #[divan::bench(args = [1, 2, 4, 8], sample_count = 3)]
 fn scale_vehicles(b: Bencher, vehicles: u32) {
+    let r = train_case(vehicles);
+    eprintln!(
+        "{vehicles} vehicle(s): tabulated maps {}",
+        vbi_study::solve::tabulation_pays(&r.system, &r.schedule, r.freqs.len(), Method::Exact)
+    );
+    b.bench(|| sd(&r, Method::Exact));
+}
+
+/// `scale_vehicles` through the RK4 lane kernel only: where the two cross
+/// calibrates `tabulation_pays`.
+#[divan::bench(args = [1, 2, 4, 8], sample_count = 3)]
+fn scale_vehicles_lanes(b: Bencher, vehicles: u32) {
+    let r = train_case(vehicles);
+    b.bench(|| sd_lanes(&r, Method::Exact));
+}
+
+/// The paper train with `vehicles` coaches, 250 frequencies, 1 s.
+fn train_case(vehicles: u32) -> ResolvedCase {
     let mut doc = vbi_study::study::load(Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/studies/paper-train.yaml"
@@ -386,6 +446,5 @@ fn scale_vehicles(b: Bencher, vehicles: u32) {
         o.dof.as_deref().is_none_or(|d| d.starts_with("vehicle1."))
             && o.contact_force.is_none_or(|w| w == 1)
     });
-    let r = resolve(&doc);
-    b.bench(|| sd(&r, Method::Exact));
+    resolve(&doc)
 }

@@ -531,7 +531,14 @@ impl<'a> Executor<'a> {
             let maps = shared.as_ref().and_then(|m| {
                 m.get_or_init(|| {
                     let r = cp.spectral();
-                    crate::solve::maps_for(&r.system, &r.schedule, &r.observables(), r.method, true)
+                    crate::solve::maps_for(
+                        &r.system,
+                        &r.schedule,
+                        &r.observables(),
+                        r.method,
+                        r.freqs.len(),
+                        true,
+                    )
                 })
                 .as_ref()
             });

@@ -15,7 +15,9 @@ pub mod step_rule;
 
 pub use frf::{FrfChunk, exact_maps, solve_exact, solve_exact_with};
 pub use mean::{MeanResponse, solve_mean};
-pub use perturbation::{PerturbationFigures, solve_perturbation};
+pub use perturbation::{
+    PerturbationFigures, perturbation_maps, solve_perturbation, solve_perturbation_with,
+};
 pub use schedule::{Schedule, TimeGrid};
 pub use step_map::{StepMaps, tabulation_pays};
 
@@ -51,9 +53,9 @@ pub enum Method {
     Perturbation { order: usize },
 }
 
-/// Solves one chunk of frequencies by `method`; the exact method through
-/// `maps` when given (tabulated by [`exact_maps`] for the same system,
-/// schedule and observables).
+/// Solves one chunk of frequencies by `method`, through `maps` when given
+/// (tabulated by [`maps_for`] for the same system, schedule, observables
+/// and method).
 pub fn solve_chunk(
     sys: &crate::model::System,
     schedule: &Schedule,
@@ -62,28 +64,42 @@ pub fn solve_chunk(
     method: Method,
     maps: Option<&StepMaps>,
 ) -> (FrfChunk, Option<PerturbationFigures>) {
+    let times = schedule.grid.len();
     match (method, maps) {
         (Method::Exact, Some(m)) => (
             solve_exact_with(m, sys, schedule, freqs_hz, observables),
             None,
         ),
         (Method::Exact, None) => (solve_exact(sys, schedule, freqs_hz, observables), None),
-        (Method::Perturbation { order }, _) => {
+        (Method::Perturbation { order }, Some(m)) => {
+            let (c, f) = solve_perturbation_with(m, sys, freqs_hz, observables, order, times);
+            (c, Some(f))
+        }
+        (Method::Perturbation { order }, None) => {
             let (c, f) = solve_perturbation(sys, schedule, freqs_hz, observables, order);
             (c, Some(f))
         }
     }
 }
 
-/// The step maps `method` takes on this case, when it takes any
-/// ([`tabulation_pays`]); `parallel` as in [`exact_maps`].
+/// The step maps `method` takes on this case of `freqs` frequencies, when
+/// it takes any ([`tabulation_pays`]); with `parallel`, tabulated on as
+/// many threads as the current rayon pool has.
 pub fn maps_for(
     sys: &crate::model::System,
     schedule: &Schedule,
     observables: &[crate::model::Observable],
     method: Method,
+    freqs: usize,
     parallel: bool,
 ) -> Option<StepMaps> {
-    (method == Method::Exact && tabulation_pays(sys, schedule))
-        .then(|| exact_maps(sys, schedule, observables, parallel))
+    if !tabulation_pays(sys, schedule, freqs, method) {
+        return None;
+    }
+    Some(match method {
+        Method::Exact => exact_maps(sys, schedule, observables, parallel),
+        Method::Perturbation { order } => {
+            perturbation_maps(sys, schedule, observables, order, parallel)
+        }
+    })
 }

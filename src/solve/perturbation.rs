@@ -18,10 +18,11 @@
 
 use nalgebra::DMatrix;
 
-use super::frf::{FrfChunk, HarmonicStages, initial_state};
+use super::frf::{FrfChunk, HarmonicStages, StageSource, initial_state};
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
+use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, tabulate};
 use crate::model::operator::RowSink;
 use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
 use crate::model::quadrature::GAUSS_8;
@@ -195,6 +196,22 @@ pub struct PerturbationFigures {
 }
 
 impl PerturbationFigures {
+    fn zeros(order: usize, outputs: usize, freqs_hz: &[f64]) -> Self {
+        PerturbationFigures {
+            order,
+            outputs,
+            freqs_hz: freqs_hz.to_vec(),
+            term_max: vec![0.0; outputs * (order + 1) * freqs_hz.len()],
+        }
+    }
+
+    /// Turns the kept `|o_k|²` into `|o_k|`.
+    fn finish(&mut self) {
+        for m in &mut self.term_max {
+            *m = m.sqrt();
+        }
+    }
+
     pub fn term(&self, output: usize, k: usize, j: usize) -> f64 {
         self.term_max[(output * (self.order + 1) + k) * self.freqs_hz.len() + j]
     }
@@ -202,14 +219,14 @@ impl PerturbationFigures {
 
 /// All orders `y_0 … y_K` as one block lower-bidiagonal system: order `k`
 /// holds rows `k·n … (k+1)·n − 1` of the state.
-struct Series<'a> {
+struct Series<'a, I> {
     sys: &'a System,
     avg: AveragedContact,
     order: usize,
-    stages: HarmonicStages,
+    stages: I,
 }
 
-impl Series<'_> {
+impl<I> Series<'_, I> {
     /// Accelerations of every order on one block, for configuration `cfg`
     /// and track input `exc` (rows of `u`, `v` with stride `s_in`), handed
     /// to `sink` row by row (order `k`'s DOF `d` is row `k·n + d`).
@@ -304,27 +321,27 @@ impl Series<'_> {
         }
     }
 
-    /// Accelerations of every order for every lane at time `t`; with
-    /// `forces`, also the order-k part of each dynamic contact force `F_k =
-    /// k_c δ_k + c_c δ̇_k` (the track term belongs to order 0) at
-    /// `forces[(k * wheels + i) * lanes + l]`.
+    /// Accelerations of every order for every lane at time `t` (track
+    /// input `exc`); with `forces`, also the order-k part of each dynamic
+    /// contact force `F_k = k_c δ_k + c_c δ̇_k` (the track term belongs to
+    /// order 0) at `forces[(k * wheels + i) * lanes + l]`.
     #[allow(clippy::too_many_arguments)]
     fn eval(
-        &mut self,
+        &self,
         cfg: &mut Configuration,
         t: f64,
         side: f64,
+        exc: Excitation<'_>,
+        lanes: usize,
         u: &[f64],
         v: &[f64],
         a: &mut [f64],
         forces: &mut [f64],
         block_scratch: &mut [f64],
     ) {
-        let (sys, lanes) = (self.sys, self.stages.lanes);
+        let sys = self.sys;
         sys.configure(t, side, cfg);
-        self.stages.harmonic.fill(t);
-        let exc = self.stages.harmonic.excitation();
-        self.accelerations_into(cfg, exc, u, v, a, block_scratch);
+        self.accelerations_into(cfg, exc, lanes, u, v, a, block_scratch);
         let b = sys.n_dofs() * lanes;
         let nf = sys.n_wheels() * lanes;
         for k in 0..=self.order {
@@ -340,19 +357,56 @@ impl Series<'_> {
         }
     }
 
+    /// Each output's order-k term for every lane into `out[(o * (order +
+    /// 1) + k) * lanes + l]`, from the state and the accelerations and
+    /// contact forces of [`Self::eval`].
+    #[allow(clippy::too_many_arguments)]
+    fn terms(
+        &self,
+        observables: &[Observable],
+        lanes: usize,
+        u: &[f64],
+        v: &[f64],
+        a: &[f64],
+        forces: &[f64],
+        out: &mut [f64],
+    ) {
+        let b = self.sys.n_dofs() * lanes;
+        let nf = self.sys.n_wheels() * lanes;
+        let rows = out.chunks_exact_mut(lanes);
+        let pairs = observables
+            .iter()
+            .flat_map(|obs| (0..=self.order).map(move |k| (obs, k)));
+        for ((obs, k), row) in pairs.zip(rows) {
+            let blk = k * b..(k + 1) * b;
+            obs.evaluate(
+                self.sys,
+                &u[blk.clone()],
+                &v[blk.clone()],
+                &a[blk],
+                &forces[k * nf..(k + 1) * nf],
+                lanes,
+                false,
+                row,
+            );
+        }
+    }
+
     /// Accelerations of every order for every lane into `a` (stride
     /// `lanes`), compiled for AVX-512 or AVX2 with FMA when the CPU has
     /// them ([`crate::simd::widest`]).
+    #[allow(clippy::too_many_arguments)]
     fn accelerations_into(
         &self,
         cfg: &Configuration,
         exc: Excitation<'_>,
+        lanes: usize,
         u: &[f64],
         v: &[f64],
         a: &mut [f64],
         scratch: &mut [f64],
     ) {
-        let (lanes, rows) = (self.stages.lanes, self.scratch_rows());
+        let rows = self.block_scratch_rows();
         crate::simd::widest(
             #[inline(always)]
             || {
@@ -367,13 +421,20 @@ impl Series<'_> {
     }
 }
 
-impl Staged for Series<'_> {
+impl<I> Series<'_, I> {
+    /// Rows (of one block) of scratch space [`Self::rows_block`] needs.
+    fn block_scratch_rows(&self) -> usize {
+        self.sys.scratch_rows() + self.avg.scratch_rows()
+    }
+}
+
+impl<I: StageSource> Staged for Series<'_, I> {
     fn prepare(&mut self, k: usize, t: f64, side: f64) {
         self.stages.prepare(self.sys, k, t, side);
     }
 
     fn scratch_rows(&self) -> usize {
-        self.sys.scratch_rows() + self.avg.scratch_rows()
+        self.block_scratch_rows()
     }
 
     #[inline(always)]
@@ -423,15 +484,11 @@ pub fn solve_perturbation(
     v[..b].copy_from_slice(&v0);
 
     let mut out = FrfChunk::zeros(freqs_hz, schedule.grid.len(), observables.len());
-    let mut figures = PerturbationFigures {
-        order,
-        outputs: observables.len(),
-        freqs_hz: freqs_hz.to_vec(),
-        term_max: vec![0.0; observables.len() * (order + 1) * l],
-    };
+    let mut figures = PerturbationFigures::zeros(order, observables.len(), freqs_hz);
     let mut a = vec![0.0; (order + 1) * b];
     let mut forces = vec![0.0; (order + 1) * nf];
-    let (mut term, mut total) = (vec![0.0; lanes], vec![0.0; lanes]);
+    let mut rows = vec![0.0; observables.len() * (order + 1) * lanes];
+    let mut total = vec![0.0; lanes];
     march(
         &mut series,
         schedule,
@@ -440,46 +497,246 @@ pub fn solve_perturbation(
         &mut v,
         |step, s, u, v| {
             let t = schedule.grid.time(step);
+            s.stages.harmonic.fill(t);
+            let exc = s.stages.harmonic.excitation();
+            let side = schedule.output_side(step);
             s.eval(
                 &mut cfg,
                 t,
-                schedule.output_side(step),
+                side,
+                exc,
+                lanes,
                 u,
                 v,
                 &mut a,
                 &mut forces,
                 &mut block_scratch,
             );
-            for (o, obs) in observables.iter().enumerate() {
-                total.fill(0.0);
-                for k in 0..=order {
-                    let blk = k * b..(k + 1) * b;
-                    obs.evaluate(
-                        sys,
-                        &u[blk.clone()],
-                        &v[blk.clone()],
-                        &a[blk],
-                        &forces[k * nf..(k + 1) * nf],
-                        lanes,
-                        false,
-                        &mut term,
-                    );
-                    let row = (o * (order + 1) + k) * l;
-                    for j in 0..l {
-                        total[j] += term[j];
-                        total[l + j] += term[l + j];
-                        // |o_k|², the root taken once at the end.
-                        let m = term[j].mul_add(term[j], term[l + j] * term[l + j]);
-                        let slot = &mut figures.term_max[row + j];
-                        *slot = slot.max(m);
-                    }
-                }
-                out.store(o, step, &total);
-            }
+            s.terms(observables, lanes, u, v, &a, &forces, &mut rows);
+            record(&rows, step, &mut total, &mut out, &mut figures);
         },
     );
-    for m in &mut figures.term_max {
-        *m = m.sqrt();
-    }
+    figures.finish();
     (out, figures)
+}
+
+/// Sums each output's order terms (`rows`, the layout of
+/// [`Series::terms`]) into `out` at output time `n` and keeps each term's
+/// largest `|o_k|²` in `figures` (the root is taken by
+/// [`PerturbationFigures::finish`]).
+fn record(
+    rows: &[f64],
+    n: usize,
+    total: &mut [f64],
+    out: &mut FrfChunk,
+    figures: &mut PerturbationFigures,
+) {
+    let (l, lanes) = (figures.freqs_hz.len(), total.len());
+    let orders = figures.order + 1;
+    for (o, terms) in rows.chunks_exact(orders * lanes).enumerate() {
+        total.fill(0.0);
+        for (k, term) in terms.chunks_exact(lanes).enumerate() {
+            let row = (o * orders + k) * l;
+            for j in 0..l {
+                total[j] += term[j];
+                total[l + j] += term[l + j];
+                let m = term[j].mul_add(term[j], term[l + j] * term[l + j]);
+                let slot = &mut figures.term_max[row + j];
+                *slot = slot.max(m);
+            }
+        }
+        out.store(o, n, total);
+    }
+}
+
+/// The perturbation series on unit inputs, with its order terms as
+/// outputs: what [`perturbation_maps`] tabulates.
+struct SeriesUnits<'a> {
+    series: Series<'a, UnitStages>,
+    observables: &'a [Observable],
+    cfg: Configuration,
+    scratch: Vec<f64>,
+}
+
+impl Staged for SeriesUnits<'_> {
+    fn prepare(&mut self, k: usize, t: f64, side: f64) {
+        self.series.prepare(k, t, side);
+    }
+
+    fn scratch_rows(&self) -> usize {
+        self.series.scratch_rows()
+    }
+
+    #[inline(always)]
+    fn accelerations<const W: usize>(
+        &self,
+        k: usize,
+        first: usize,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
+    ) {
+        self.series
+            .accelerations::<W>(k, first, u, v, s_in, scratch, sink);
+    }
+}
+
+impl Tabulable for SeriesUnits<'_> {
+    fn dofs(&self) -> usize {
+        (self.series.order + 1) * self.series.sys.n_dofs()
+    }
+
+    fn units(&mut self) -> &mut UnitStages {
+        &mut self.series.stages
+    }
+
+    fn output_rows(&self) -> usize {
+        self.observables.len() * (self.series.order + 1)
+    }
+
+    fn outputs(
+        &mut self,
+        t: f64,
+        side: f64,
+        u: &[f64],
+        v: &[f64],
+        exc: Excitation<'_>,
+        lanes: usize,
+        out: &mut [f64],
+    ) {
+        let s = &self.series;
+        let orders = s.order + 1;
+        let mut a = vec![0.0; orders * s.sys.n_dofs() * lanes];
+        let mut forces = vec![0.0; orders * s.sys.n_wheels() * lanes];
+        let scratch = &mut self.scratch[..];
+        s.eval(
+            &mut self.cfg,
+            t,
+            side,
+            exc,
+            lanes,
+            u,
+            v,
+            &mut a,
+            &mut forces,
+            scratch,
+        );
+        s.terms(self.observables, lanes, u, v, &a, &forces, out);
+    }
+}
+
+/// The step maps of the perturbation series of order `order` (see
+/// [`super::step_map`]): one block lower-triangular map per output
+/// interval over every order's state; with `parallel`, tabulated on
+/// several threads.
+pub fn perturbation_maps(
+    sys: &System,
+    schedule: &Schedule,
+    observables: &[Observable],
+    order: usize,
+    parallel: bool,
+) -> StepMaps {
+    let (cbar, kbar) = averaged_contact(sys, schedule.grid.end());
+    let make = || {
+        let series = Series {
+            sys,
+            avg: AveragedContact::new(&cbar, &kbar),
+            order,
+            stages: UnitStages::new(sys, schedule.grid.step),
+        };
+        let scratch = vec![0.0; series.scratch_rows() * BLOCK];
+        SeriesUnits {
+            series,
+            observables,
+            cfg: sys.new_configuration(),
+            scratch,
+        }
+    };
+    tabulate(sys, schedule, make, parallel)
+}
+
+/// [`solve_perturbation`] through the maps of [`perturbation_maps`] (the
+/// same results to rounding).
+pub fn solve_perturbation_with(
+    maps: &StepMaps,
+    sys: &System,
+    freqs_hz: &[f64],
+    observables: &[Observable],
+    order: usize,
+    times: usize,
+) -> (FrfChunk, PerturbationFigures) {
+    let lanes = 2 * freqs_hz.len();
+    let mut out = FrfChunk::zeros(freqs_hz, times, observables.len());
+    let mut figures = PerturbationFigures::zeros(order, observables.len(), freqs_hz);
+    let mut total = vec![0.0; lanes];
+    let (u, v) = initial_state(sys, freqs_hz);
+    maps.run(&HarmonicInput::new(sys, freqs_hz), &u, &v, |n, rows| {
+        record(rows, n, &mut total, &mut out, &mut figures);
+    });
+    figures.finish();
+    (out, figures)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::testing::paper_system;
+    use crate::model::{Observable, Quantity};
+    use crate::solve::schedule::TimeGrid;
+
+    /// Over the first crossings, the tabulated maps give the lane solve's
+    /// sums and term sizes to rounding.
+    #[test]
+    fn maps_reproduce_the_rk4_series() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.35, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let obs = vec![
+            Observable::Dof {
+                dof: 0,
+                quantity: Quantity::Acceleration,
+            },
+            Observable::bridge_point(&sys, 0, 0.5, Quantity::Acceleration),
+            Observable::ContactForce { wheel: 0 },
+        ];
+        let freqs: Vec<f64> = (0..5).map(|j| 1.1 + 11.3 * j as f64).collect();
+        let (lane, lane_figs) = solve_perturbation(&sys, &sch, &freqs, &obs, 2);
+        let maps = perturbation_maps(&sys, &sch, &obs, 2, true);
+        let (tab, tab_figs) = solve_perturbation_with(&maps, &sys, &freqs, &obs, 2, grid.len());
+        let peak = lane
+            .re
+            .iter()
+            .chain(&lane.im)
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        let err = (0..lane.re.len())
+            .map(|i| {
+                (lane.re[i] - tab.re[i])
+                    .abs()
+                    .max((lane.im[i] - tab.im[i]).abs())
+            })
+            .fold(0.0f64, f64::max);
+        // Per output: the peaks differ by orders of magnitude between outputs.
+        let per = grid.len() * freqs.len();
+        for o in 0..obs.len() {
+            let r = o * per..(o + 1) * per;
+            let peak = lane.re[r.clone()]
+                .iter()
+                .chain(&lane.im[r.clone()])
+                .fold(0.0f64, |m, x| m.max(x.abs()));
+            let err = r
+                .map(|i| {
+                    (lane.re[i] - tab.re[i])
+                        .abs()
+                        .max((lane.im[i] - tab.im[i]).abs())
+                })
+                .fold(0.0f64, f64::max);
+            assert!(err <= 1e-10 * peak, "output {o}: {err:e} of {peak:e}");
+        }
+        assert!(err <= 1e-10 * peak);
+        for (a, b) in lane_figs.term_max.iter().zip(&tab_figs.term_max) {
+            assert!((a - b).abs() <= 1e-10 * a.abs().max(1e-300), "{a} {b}");
+        }
+    }
 }

@@ -30,6 +30,7 @@
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
+use super::Method;
 use super::rk4::{Rk4, Staged};
 use super::schedule::{Schedule, Substep};
 use crate::model::operator::{BLOCK, per_block, row_mut};
@@ -68,29 +69,43 @@ impl Packed {
     /// `op_of[c]`; rows are grouped by `groups` (each a list of row
     /// indices), and exact zeros are skipped.
     fn new(m: &[f64], n_cols: usize, dest: &[u32], op_of: &[u32], groups: &[Vec<usize>]) -> Self {
-        let mut p = Packed::default();
+        // First the columns each panel reads, then everything at its size.
+        let nz = Nonzeros::new(m, groups.iter().map(Vec::len).sum(), n_cols);
+        let mut used: Vec<(&[usize], Vec<u32>)> = Vec::new();
+        let mut seen = vec![0u64; nz.words];
         for g in groups {
             for chunk in g.chunks(PANEL) {
-                let mut used = vec![false; n_cols];
+                seen.fill(0);
                 for &r in chunk {
-                    for (u, &x) in used.iter_mut().zip(&m[r * n_cols..(r + 1) * n_cols]) {
-                        *u |= x != 0.0;
+                    for (s, &w) in seen.iter_mut().zip(nz.row(r)) {
+                        *s |= w;
                     }
                 }
-                let used: Vec<usize> = (0..n_cols).filter(|&c| used[c]).collect();
-                p.panels.push(PanelHead {
-                    rows: p.rows.len() as u32,
-                    n_rows: chunk.len() as u32,
-                    ops: p.ops.len() as u32,
-                    n_ops: used.len() as u32,
-                    coef: p.coef.len() as u32,
-                    max_op: used.iter().map(|&c| op_of[c]).max().unwrap_or(0),
-                });
-                p.rows.extend(chunk.iter().map(|&r| dest[r]));
-                for &c in &used {
-                    p.ops.push(op_of[c]);
-                    p.coef.extend(chunk.iter().map(|&r| m[r * n_cols + c]));
-                }
+                used.push((chunk, Nonzeros::columns(&seen).map(|c| c as u32).collect()));
+            }
+        }
+        let n_ops: usize = used.iter().map(|(_, c)| c.len()).sum();
+        let n_coef: usize = used.iter().map(|(r, c)| r.len() * c.len()).sum();
+        let mut p = Packed {
+            panels: Vec::with_capacity(used.len()),
+            rows: Vec::with_capacity(groups.iter().map(Vec::len).sum()),
+            ops: Vec::with_capacity(n_ops),
+            coef: Vec::with_capacity(n_coef),
+        };
+        for (chunk, cols) in used {
+            p.panels.push(PanelHead {
+                rows: p.rows.len() as u32,
+                n_rows: chunk.len() as u32,
+                ops: p.ops.len() as u32,
+                n_ops: cols.len() as u32,
+                coef: p.coef.len() as u32,
+                max_op: cols.iter().map(|&c| op_of[c as usize]).max().unwrap_or(0),
+            });
+            p.rows.extend(chunk.iter().map(|&r| dest[r]));
+            for &c in &cols {
+                p.ops.push(op_of[c as usize]);
+                p.coef
+                    .extend(chunk.iter().map(|&r| m[r * n_cols + c as usize]));
             }
         }
         p
@@ -347,11 +362,12 @@ fn components(m: &[f64], n: usize, n_cols: usize) -> Vec<Vec<usize>> {
         }
         i
     }
+    let nz = Nonzeros::new(m, n, n_cols);
     let mut parent: Vec<usize> = (0..n_cols).collect();
-    for (r, row) in m.chunks_exact(n_cols).take(n).enumerate() {
+    for r in 0..n {
         let mut root = find(&mut parent, r);
         // Column c is state c (c < n) or an input, node c either way.
-        for (c, _) in row.iter().enumerate().filter(|(_, x)| **x != 0.0) {
+        for c in Nonzeros::columns(nz.row(r)) {
             let other = find(&mut parent, c);
             if other != root {
                 let (lo, hi) = (root.min(other), root.max(other));
@@ -373,45 +389,116 @@ fn components(m: &[f64], n: usize, n_cols: usize) -> Vec<Vec<usize>> {
     groups
 }
 
-/// How many times more multiply–adds per lane the dense product of the
-/// maps may take than the sparse RK4 operator it replaces and still win:
-/// the product runs at 1.2–1.6 AVX-512 multiply–adds per cycle on our
-/// machine, the operator at about 0.46 (BENCHMARKS.md, session 5).
-const DENSE_ADVANTAGE: f64 = 2.5;
+/// The nonzero pattern of a row-major matrix as one bit mask per row.
+struct Nonzeros {
+    words: usize,
+    bits: Vec<u64>,
+}
+
+impl Nonzeros {
+    fn new(m: &[f64], n_rows: usize, n_cols: usize) -> Self {
+        let words = n_cols.div_ceil(64);
+        let mut bits = vec![0u64; n_rows * words];
+        for (row, out) in m
+            .chunks_exact(n_cols)
+            .take(n_rows)
+            .zip(bits.chunks_exact_mut(words))
+        {
+            for (chunk, o) in row.chunks(64).zip(out.iter_mut()) {
+                // A branch-free compare per entry (vectorised).
+                *o = chunk
+                    .iter()
+                    .enumerate()
+                    .fold(0u64, |b, (k, &x)| b | (u64::from(x != 0.0) << k));
+            }
+        }
+        Nonzeros { words, bits }
+    }
+
+    fn row(&self, r: usize) -> &[u64] {
+        &self.bits[r * self.words..(r + 1) * self.words]
+    }
+
+    /// The set columns of a mask, in order.
+    fn columns(mask: &[u64]) -> impl Iterator<Item = usize> + '_ {
+        mask.iter().enumerate().flat_map(|(w, &word)| {
+            let mut b = word;
+            std::iter::from_fn(move || {
+                (b != 0).then(|| {
+                    let k = b.trailing_zeros() as usize;
+                    b &= b - 1;
+                    w * 64 + k
+                })
+            })
+        })
+    }
+}
+
+/// How many times more multiply–adds per lane the model's dense estimate
+/// may count than its sparse one and the maps still win: the product runs
+/// at 1.2–1.6 AVX-512 multiply–adds per cycle here, the sparse RK4
+/// operator at about 0.46, and the estimate counts whole trains as one
+/// block where the maps find vehicles off the bridge apart. Calibrated on
+/// `scale_vehicles` against `scale_vehicles_lanes` (BENCHMARKS.md): 250
+/// frequencies, 1 s, the two paths equal at 4 coaches (estimate ratio
+/// 3.8), the maps 1.2–1.4× faster at 1–2 coaches, 1.2× slower at 8.
+const DENSE_ADVANTAGE: f64 = 4.0;
 
 /// The most memory the maps of one case may take (bytes).
 const MAP_BUDGET: f64 = 256e6;
 
-/// Whether the exact solve of `sys` over `schedule` runs through tabulated
-/// step maps, decided from the model before any work: the states each
-/// interval couples (the vehicle's and those of the modes any wheel
-/// touches) make a dense product of about `m(m + wheels·stage times)`
-/// multiply–adds per lane, against about `10·n` per RK4 stage for the
-/// sparse operator of `n` DOFs. Deterministic, so a resumed run takes the
-/// same path.
-pub fn tabulation_pays(sys: &System, schedule: &Schedule) -> bool {
-    let n = sys.n_dofs() as f64;
+/// Whether the solve of `sys` over `schedule` for `freqs` frequencies by
+/// `method` runs through tabulated step maps, decided from the model
+/// before any work (and so the same in a resumed run).
+///
+/// Per output interval the exact solve couples `m` states (the vehicles'
+/// and those of every mode a wheel touches): a dense product of about
+/// `m(m + wheels·stage times)` multiply–adds per lane, against about `10·n`
+/// per RK4 stage for the sparse operator of `n` DOFs. The perturbation
+/// series of order `K` couples every state through `C̄, K̄`: its maps are
+/// block lower-triangular over the `K + 1` orders, about `(2n)²(K+1)(K+2)/2`
+/// plus the inputs, against about `20·n` per order and stage. Tabulating
+/// costs one RK4 solve of about `2n(K+1) + wheels·stage times` lanes, so
+/// the maps need enough frequencies to share it.
+pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: Method) -> bool {
+    let n = sys.n_dofs();
     let nv = sys.vehicle.n_dofs();
     let wheels = sys.n_wheels();
     let tol = TIME_TOL * schedule.grid.step;
     let mut touched = vec![false; sys.bridge.n_modes()];
-    let (mut dense, mut sparse) = (0.0, 0.0);
+    let (mut dense, mut sparse, mut tab_lanes) = (0.0, 0.0, 0.0);
     for iv in &schedule.intervals {
-        touched.fill(false);
-        for s in iv {
-            for i in 0..wheels {
-                if let Some(span) = sys.bridge.span_at(sys.wheel_position(i, s.side())) {
-                    let (first, len) = sys.bridge.touched(span);
-                    touched[first..first + len].fill(true);
+        let inputs = (wheels * stage_times(iv, tol).len()) as f64;
+        let stages = iv.len() as f64 * 4.0;
+        match method {
+            Method::Exact => {
+                touched.fill(false);
+                for s in iv {
+                    for i in 0..wheels {
+                        let x = sys.wheel_position(i, s.side());
+                        if let Some(span) = sys.bridge.span_at(x) {
+                            let (first, len) = sys.bridge.touched(span);
+                            touched[first..first + len].fill(true);
+                        }
+                    }
                 }
+                let coupled = touched.iter().filter(|&&t| t).count();
+                let m = 2.0 * (nv + coupled) as f64;
+                dense += m * (m + inputs) + 4.0 * (touched.len() - coupled) as f64;
+                sparse += stages * 10.0 * n as f64;
+                tab_lanes = f64::max(tab_lanes, 2.0 * n as f64 + inputs);
+            }
+            Method::Perturbation { order } => {
+                let (m, k) = (2.0 * n as f64, (order + 1) as f64);
+                dense += m * m * k * (k + 1.0) / 2.0 + k * m * inputs;
+                sparse += stages * k * 20.0 * n as f64;
+                tab_lanes = f64::max(tab_lanes, k * m + inputs);
             }
         }
-        let m = 2.0 * (nv + touched.iter().filter(|&&t| t).count()) as f64;
-        let inputs = (wheels * stage_times(iv, tol).len()) as f64;
-        dense += m * (m + inputs) + 4.0 * touched.iter().filter(|&&t| !t).count() as f64;
-        sparse += iv.len() as f64 * 4.0 * 10.0 * n;
     }
-    dense <= DENSE_ADVANTAGE * sparse && dense * 8.0 <= MAP_BUDGET
+    let lanes = 2.0 * freqs as f64;
+    let share = 1.0 - tab_lanes / lanes;
+    share > 0.0 && dense <= DENSE_ADVANTAGE * share * sparse && dense * 8.0 <= MAP_BUDGET
 }
 
 /// One tabulated item: an interval's stage-time offsets and map, or an
@@ -875,5 +962,39 @@ mod tests {
         assert_eq!(sizes.iter().filter(|&&r| r == 2).count(), 10, "{sizes:?}");
         let dense = 50 * (50 + 5 * 4);
         assert!(last.work() < dense * 2 / 3, "{} of {dense}", last.work());
+    }
+
+    /// The paper case's maps pay at its 1000 frequencies, not at 16 (the
+    /// tabulation is a solve of about 70 lanes), and not for a train of
+    /// eight coaches coupled through the bridge.
+    #[test]
+    fn tabulation_pays_where_measured() {
+        use crate::model::{Bridge, Contact, FourAxleParams, Vehicle};
+        let sys = paper_system();
+        let grid = TimeGrid::new(2.0, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        assert!(tabulation_pays(&sys, &sch, 1000, Method::Exact));
+        assert!(tabulation_pays(
+            &sys,
+            &sch,
+            1000,
+            Method::Perturbation { order: 1 }
+        ));
+        assert!(!tabulation_pays(&sys, &sch, 16, Method::Exact));
+        let coach = Vehicle::four_axle(&FourAxleParams::paper());
+        let train = Vehicle::train(&vec![coach; 8], &[7.5; 8]);
+        let long = System::new(
+            train,
+            Bridge::simply_supported(&[(30.0, 2.459e11, 3.14e4, 0.01); 3], 5),
+            Contact {
+                stiffness: 1.5e8,
+                damping: 1.8e5,
+            },
+            60.0,
+            9.8,
+        );
+        let grid = TimeGrid::new(1.0, 0.001);
+        let sch = Schedule::new(grid, 2, &long.crossing_times(grid.end()));
+        assert!(!tabulation_pays(&long, &sch, 250, Method::Exact));
     }
 }
