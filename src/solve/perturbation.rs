@@ -588,6 +588,10 @@ impl Tabulable for SeriesUnits<'_> {
         (self.series.order + 1) * self.series.sys.n_dofs()
     }
 
+    fn blocks(&self) -> usize {
+        self.series.order + 1
+    }
+
     fn units(&mut self) -> &mut UnitStages {
         &mut self.series.stages
     }

@@ -40,39 +40,140 @@ use crate::model::{Configuration, Excitation, System};
 /// twelve AVX-512 accumulators, two loads per six multiply–adds.
 pub const PANEL: usize = 6;
 
-/// One panel: `n_rows` destination rows and the operand rows they read.
+/// One panel: `n_rows` destination rows, summed over its tiles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct PanelHead {
     rows: u32,
     n_rows: u32,
-    ops: u32,
-    n_ops: u32,
-    coef: u32,
-    /// The largest operand row (bounds the kernel's reads).
+    tiles: u32,
+    n_tiles: u32,
+    /// The largest operand row of its tiles (bounds the kernel's reads).
     max_op: u32,
 }
 
+/// The operand rows of one panel within one block of columns, and their
+/// coefficients (`n_ops × n_rows`, operand-major).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TileHead {
+    n_rows: u32,
+    ops: u32,
+    n_ops: u32,
+    coef: u32,
+}
+
+/// Tiles, stored once however many maps use them: the time-invariant
+/// parts of the maps (the free oscillators of unloaded spans, the
+/// perturbation's order-to-same-order blocks `C̄, K̄`) are the same bits in
+/// every interval of the same substeps.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Pool {
+    tiles: Vec<TileHead>,
+    ops: Vec<u32>,
+    coef: Vec<f64>,
+}
+
+impl Pool {
+    fn push(&mut self, n_rows: usize, ops: &[u32], coef: &[f64]) -> u32 {
+        self.tiles.push(TileHead {
+            n_rows: n_rows as u32,
+            ops: self.ops.len() as u32,
+            n_ops: ops.len() as u32,
+            coef: self.coef.len() as u32,
+        });
+        self.ops.extend_from_slice(ops);
+        self.coef.extend_from_slice(coef);
+        (self.tiles.len() - 1) as u32
+    }
+
+    fn tile(&self, t: u32) -> (&TileHead, &[u32], &[f64]) {
+        let h = &self.tiles[t as usize];
+        let ops = &self.ops[h.ops as usize..][..h.n_ops as usize];
+        let coef = &self.coef[h.coef as usize..][..(h.n_ops * h.n_rows) as usize];
+        (h, ops, coef)
+    }
+
+    fn bytes(&self) -> usize {
+        self.coef.len() * 8 + self.ops.len() * 4 + self.tiles.len() * 16
+    }
+}
+
+/// A [`Pool`] being filled from many maps, each distinct tile once.
+#[derive(Default)]
+struct Interner {
+    pool: Pool,
+    seen: std::collections::HashMap<u64, Vec<u32>>,
+}
+
+impl Interner {
+    /// Moves `packed`'s tiles (in its own `local` pool) into the shared
+    /// pool, reusing equal ones.
+    fn intern(&mut self, mut packed: Packed, local: &Pool) -> Packed {
+        use std::hash::{Hash, Hasher};
+        for t in &mut packed.tiles {
+            let (h, ops, coef) = local.tile(*t);
+            // Hashing a few coefficients tells tiles apart well enough;
+            // candidates are compared in full.
+            let mut hasher = std::collections::hash_map::DefaultHasher::new();
+            (h.n_rows, ops).hash(&mut hasher);
+            let ends = coef.iter().take(8).chain(coef.iter().rev().take(8));
+            ends.for_each(|c| c.to_bits().hash(&mut hasher));
+            let key = hasher.finish();
+            let same = |&u: &u32| {
+                let (hu, ou, cu) = self.pool.tile(u);
+                hu.n_rows == h.n_rows
+                    && ou == ops
+                    && cu.iter().zip(coef).all(|(a, b)| a.to_bits() == b.to_bits())
+            };
+            let found = self
+                .seen
+                .get(&key)
+                .and_then(|c| c.iter().copied().find(same));
+            *t = match found {
+                Some(u) => u,
+                None => {
+                    let u = self.pool.push(h.n_rows as usize, ops, coef);
+                    self.seen.entry(key).or_default().push(u);
+                    u
+                }
+            };
+        }
+        packed
+    }
+}
+
 /// Rows of a linear map packed for [`Packed::apply`]: `out[row] = Σ coef ·
-/// x[op]` over each panel's operand list, in list order.
+/// x[op]` over each panel's tiles and their operand lists, in list order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Packed {
     panels: Vec<PanelHead>,
     rows: Vec<u32>,
-    ops: Vec<u32>,
-    /// Per panel, `n_ops × n_rows` coefficients, operand-major.
-    coef: Vec<f64>,
+    /// Per panel, its tiles' indices in a [`Pool`].
+    tiles: Vec<u32>,
+    /// Multiply–adds per lane.
+    work: usize,
 }
 
 impl Packed {
-    /// Packs the dense `n_rows × n_cols` matrix `m` (row-major). Row `r`
-    /// goes to destination row `dest[r]`, column `c` reads operand row
-    /// `op_of[c]`; rows are grouped by `groups` (each a list of row
-    /// indices), and exact zeros are skipped.
-    fn new(m: &[f64], n_cols: usize, dest: &[u32], op_of: &[u32], groups: &[Vec<usize>]) -> Self {
-        // First the columns each panel reads, then everything at its size.
+    /// Packs the dense `n_rows × n_cols` matrix `m` (row-major) into `pool`.
+    /// Row `r` goes to destination row `dest[r]`, column `c` reads operand
+    /// row `op_of[c]`; rows are grouped by `groups` (each a list of row
+    /// indices) into panels, each panel's columns by `block[c]` into tiles,
+    /// and exact zeros are skipped.
+    fn new(
+        m: &[f64],
+        n_cols: usize,
+        dest: &[u32],
+        op_of: &[u32],
+        groups: &[Vec<usize>],
+        block: &[u32],
+        pool: &mut Pool,
+    ) -> Self {
         let nz = Nonzeros::new(m, groups.iter().map(Vec::len).sum(), n_cols);
-        let mut used: Vec<(&[usize], Vec<u32>)> = Vec::new();
+        let n_blocks = block.iter().max().map_or(0, |&b| b as usize + 1);
+        let mut p = Packed::default();
         let mut seen = vec![0u64; nz.words];
+        let mut by_block: Vec<Vec<usize>> = vec![Vec::new(); n_blocks];
+        let (mut ops, mut coef) = (Vec::new(), Vec::new());
         for g in groups {
             for chunk in g.chunks(PANEL) {
                 seen.fill(0);
@@ -81,57 +182,59 @@ impl Packed {
                         *s |= w;
                     }
                 }
-                used.push((chunk, Nonzeros::columns(&seen).map(|c| c as u32).collect()));
-            }
-        }
-        let n_ops: usize = used.iter().map(|(_, c)| c.len()).sum();
-        let n_coef: usize = used.iter().map(|(r, c)| r.len() * c.len()).sum();
-        let mut p = Packed {
-            panels: Vec::with_capacity(used.len()),
-            rows: Vec::with_capacity(groups.iter().map(Vec::len).sum()),
-            ops: Vec::with_capacity(n_ops),
-            coef: Vec::with_capacity(n_coef),
-        };
-        for (chunk, cols) in used {
-            p.panels.push(PanelHead {
-                rows: p.rows.len() as u32,
-                n_rows: chunk.len() as u32,
-                ops: p.ops.len() as u32,
-                n_ops: cols.len() as u32,
-                coef: p.coef.len() as u32,
-                max_op: cols.iter().map(|&c| op_of[c as usize]).max().unwrap_or(0),
-            });
-            p.rows.extend(chunk.iter().map(|&r| dest[r]));
-            for &c in &cols {
-                p.ops.push(op_of[c as usize]);
-                p.coef
-                    .extend(chunk.iter().map(|&r| m[r * n_cols + c as usize]));
+                by_block.iter_mut().for_each(Vec::clear);
+                for c in Nonzeros::columns(&seen) {
+                    by_block[block[c] as usize].push(c);
+                }
+                let mut head = PanelHead {
+                    rows: p.rows.len() as u32,
+                    n_rows: chunk.len() as u32,
+                    tiles: p.tiles.len() as u32,
+                    n_tiles: 0,
+                    max_op: 0,
+                };
+                for cols in by_block.iter().filter(|c| !c.is_empty()) {
+                    ops.clear();
+                    coef.clear();
+                    for &c in cols {
+                        ops.push(op_of[c]);
+                        coef.extend(chunk.iter().map(|&r| m[r * n_cols + c]));
+                        head.max_op = head.max_op.max(op_of[c]);
+                    }
+                    p.tiles.push(pool.push(chunk.len(), &ops, &coef));
+                    head.n_tiles += 1;
+                    p.work += coef.len();
+                }
+                p.panels.push(head);
+                p.rows.extend(chunk.iter().map(|&r| dest[r]));
             }
         }
         p
     }
 
-    /// Multiply–adds per lane.
-    fn work(&self) -> usize {
-        self.coef.len()
-    }
-
     fn bytes(&self) -> usize {
-        self.coef.len() * 8 + (self.ops.len() + self.rows.len()) * 4 + self.panels.len() * 20
+        (self.rows.len() + self.tiles.len()) * 4 + self.panels.len() * 20
     }
 
     /// `out[row] = Σ coef · x[op]` for lanes `first .. first + W` (rows of
-    /// stride `stride` in both buffers).
+    /// stride `stride` in both buffers), the tiles in `pool`.
     #[inline(always)]
-    fn apply<const W: usize>(&self, x: &[f64], out: &mut [f64], stride: usize, first: usize) {
+    fn apply<const W: usize>(
+        &self,
+        pool: &Pool,
+        x: &[f64],
+        out: &mut [f64],
+        stride: usize,
+        first: usize,
+    ) {
         for p in &self.panels {
             match p.n_rows {
-                6 => self.panel::<6, W>(p, x, out, stride, first),
-                5 => self.panel::<5, W>(p, x, out, stride, first),
-                4 => self.panel::<4, W>(p, x, out, stride, first),
-                3 => self.panel::<3, W>(p, x, out, stride, first),
-                2 => self.panel::<2, W>(p, x, out, stride, first),
-                _ => self.panel::<1, W>(p, x, out, stride, first),
+                6 => self.panel::<6, W>(pool, p, x, out, stride, first),
+                5 => self.panel::<5, W>(pool, p, x, out, stride, first),
+                4 => self.panel::<4, W>(pool, p, x, out, stride, first),
+                3 => self.panel::<3, W>(pool, p, x, out, stride, first),
+                2 => self.panel::<2, W>(pool, p, x, out, stride, first),
+                _ => self.panel::<1, W>(pool, p, x, out, stride, first),
             }
         }
     }
@@ -139,15 +242,13 @@ impl Packed {
     #[inline(always)]
     fn panel<const R: usize, const W: usize>(
         &self,
+        pool: &Pool,
         p: &PanelHead,
         x: &[f64],
         out: &mut [f64],
         stride: usize,
         first: usize,
     ) {
-        let ops = &self.ops[p.ops as usize..][..p.n_ops as usize];
-        let coef = &self.coef[p.coef as usize..][..R * p.n_ops as usize];
-        let (coef, _) = coef.as_chunks::<R>();
         let x = &x[first..];
         // Every operand row of the panel is at most `max_op`, so one check
         // here covers the reads of the loop (whose per-operand checks would
@@ -157,12 +258,17 @@ impl Packed {
             "operand rows in the buffer"
         );
         let mut acc = [[0.0f64; W]; R];
-        for (&o, c) in ops.iter().zip(coef) {
-            // SAFETY: `o <= max_op`, checked against `x.len()` above.
-            let xr: &[f64; W] = unsafe { &*x.as_ptr().add(o as usize * stride).cast() };
-            for r in 0..R {
-                for l in 0..W {
-                    acc[r][l] = c[r].mul_add(xr[l], acc[r][l]);
+        for &t in &self.tiles[p.tiles as usize..][..p.n_tiles as usize] {
+            let (h, ops, coef) = pool.tile(t);
+            debug_assert_eq!(h.n_rows as usize, R);
+            let (coef, _) = coef.as_chunks::<R>();
+            for (&o, c) in ops.iter().zip(coef) {
+                // SAFETY: `o <= max_op`, checked against `x.len()` above.
+                let xr: &[f64; W] = unsafe { &*x.as_ptr().add(o as usize * stride).cast() };
+                for r in 0..R {
+                    for l in 0..W {
+                        acc[r][l] = c[r].mul_add(xr[l], acc[r][l]);
+                    }
                 }
             }
         }
@@ -200,6 +306,8 @@ pub struct StepMaps {
     patterns: Vec<Vec<f64>>,
     steps: Vec<StepMap>,
     outputs: Vec<Packed>,
+    /// The tiles of every map.
+    pool: Pool,
     step: f64,
 }
 
@@ -208,6 +316,12 @@ pub struct StepMaps {
 pub(crate) trait Tabulable: Staged {
     /// DOFs of the (stacked) state.
     fn dofs(&self) -> usize;
+    /// Equal blocks the stacked state is made of (its orders); a map's
+    /// columns are tiled by block, so that blocks equal in every interval
+    /// are stored once.
+    fn blocks(&self) -> usize {
+        1
+    }
     fn units(&mut self) -> &mut UnitStages;
     /// Rows of [`Self::outputs`].
     fn output_rows(&self) -> usize;
@@ -349,6 +463,8 @@ struct Worker<S> {
     u: Vec<f64>,
     v: Vec<f64>,
     m: Vec<f64>,
+    /// The tiles of the map being packed, before they join the shared pool.
+    local: Pool,
 }
 
 /// Rows grouped by the connected components of the nonzero pattern of the
@@ -466,7 +582,7 @@ pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: 
     let wheels = sys.n_wheels();
     let tol = TIME_TOL * schedule.grid.step;
     let mut touched = vec![false; sys.bridge.n_modes()];
-    let (mut dense, mut sparse, mut tab_lanes) = (0.0, 0.0, 0.0);
+    let (mut dense, mut stored, mut sparse, mut tab_lanes) = (0.0, 0.0, 0.0, 0.0);
     for iv in &schedule.intervals {
         let inputs = (wheels * stage_times(iv, tol).len()) as f64;
         let stages = iv.len() as f64 * 4.0;
@@ -491,14 +607,19 @@ pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: 
             Method::Perturbation { order } => {
                 let (m, k) = (2.0 * n as f64, (order + 1) as f64);
                 dense += m * m * k * (k + 1.0) / 2.0 + k * m * inputs;
+                // The order-to-same-order blocks are shared by the intervals.
+                stored += m * m * k * (k - 1.0) / 2.0 + k * m * inputs;
                 sparse += stages * k * 20.0 * n as f64;
                 tab_lanes = f64::max(tab_lanes, k * m + inputs);
             }
         }
     }
+    if matches!(method, Method::Exact) {
+        stored = dense;
+    }
     let lanes = 2.0 * freqs as f64;
     let share = 1.0 - tab_lanes / lanes;
-    share > 0.0 && dense <= DENSE_ADVANTAGE * share * sparse && dense * 8.0 <= MAP_BUDGET
+    share > 0.0 && dense <= DENSE_ADVANTAGE * share * sparse && stored * 8.0 <= MAP_BUDGET
 }
 
 /// One tabulated item: an interval's stage-time offsets and map, or an
@@ -565,6 +686,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     let probe = make();
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
     let scratch_rows = probe.scratch_rows();
+    let n_blocks = probe.blocks();
     drop(probe);
     let states = 2 * dofs;
     let wheels = sys.n_wheels();
@@ -578,6 +700,28 @@ pub(crate) fn tabulate<S: Tabulable>(
     let max_inputs = times.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
 
     let identity: Vec<u32> = (0..(states + max_inputs).max(output_rows) as u32).collect();
+    // Tile blocks of the columns: state c's order, the inputs after all.
+    let per_block = dofs / n_blocks;
+    let block: Vec<u32> = (0..states + max_inputs)
+        .map(|c| match c < states {
+            true => ((c % dofs) / per_block) as u32,
+            false => n_blocks as u32,
+        })
+        .collect();
+    let out_block: Vec<u32> = block[..states]
+        .iter()
+        .copied()
+        .chain(std::iter::repeat_n(n_blocks as u32, wheels))
+        .collect();
+    let interner = std::sync::Mutex::new(Interner::default());
+    let intern = |packed: Packed, local: &mut Pool| {
+        let p = interner
+            .lock()
+            .expect("no panic holding the tile pool")
+            .intern(packed, local);
+        *local = Pool::default();
+        p
+    };
     let step_map = |w: &mut Worker<S>, n: usize| {
         let ts = &times[n];
         let n_cols = states + ts.len() * wheels;
@@ -599,9 +743,18 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         let groups = components(&w.m, states, n_cols);
         let t0 = schedule.grid.time(n);
+        let packed = Packed::new(
+            &w.m,
+            n_cols,
+            &identity,
+            &identity,
+            &groups,
+            &block,
+            &mut w.local,
+        );
         (
             ts.iter().map(|&t| t - t0).collect::<Vec<f64>>(),
-            Packed::new(&w.m, n_cols, &identity, &identity, &groups),
+            intern(packed, &mut w.local),
         )
     };
     let output_map = |w: &mut Worker<S>, n: usize| {
@@ -630,7 +783,17 @@ pub(crate) fn tabulate<S: Tabulable>(
         let op_of: Vec<u32> = (0..states as u32)
             .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
             .collect();
-        Packed::new(&m, n_cols, &identity, &op_of, &[(0..output_rows).collect()])
+        let rows = [(0..output_rows).collect()];
+        let packed = Packed::new(
+            &m,
+            n_cols,
+            &identity,
+            &op_of,
+            &rows,
+            &out_block,
+            &mut w.local,
+        );
+        intern(packed, &mut w.local)
     };
     let init = || Worker {
         system: make(),
@@ -638,6 +801,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         u: Vec::new(),
         v: Vec::new(),
         m: Vec::new(),
+        local: Pool::default(),
     };
     let n_steps = schedule.intervals.len();
     let n_out = schedule.grid.len();
@@ -688,6 +852,10 @@ pub(crate) fn tabulate<S: Tabulable>(
         patterns,
         steps,
         outputs,
+        pool: interner
+            .into_inner()
+            .expect("no panic holding the tile pool")
+            .pool,
         step,
     }
 }
@@ -695,14 +863,15 @@ pub(crate) fn tabulate<S: Tabulable>(
 impl StepMaps {
     /// Multiply–adds per lane of the whole solve (steps and outputs).
     pub fn work(&self) -> usize {
-        self.steps.iter().map(|s| s.map.work()).sum::<usize>()
-            + self.outputs.iter().map(Packed::work).sum::<usize>()
+        self.steps.iter().map(|s| s.map.work).sum::<usize>()
+            + self.outputs.iter().map(|o| o.work).sum::<usize>()
     }
 
     /// Memory the maps hold (bytes).
     pub fn bytes(&self) -> usize {
         self.steps.iter().map(|s| s.map.bytes()).sum::<usize>()
             + self.outputs.iter().map(Packed::bytes).sum::<usize>()
+            + self.pool.bytes()
     }
 
     /// Output rows per output time.
@@ -739,7 +908,7 @@ impl StepMaps {
                 for n in 0..=self.steps.len() {
                     input.write(phase.z(), None, &mut x[out_inputs * lanes..], lanes);
                     per_block!(lanes, |first, W| self.outputs[n]
-                        .apply::<W>(&x, &mut out, lanes, first));
+                        .apply::<W>(&self.pool, &x, &mut out, lanes, first));
                     observe(n, &out);
                     let Some(s) = self.steps.get(n) else { break };
                     input.write(
@@ -748,7 +917,9 @@ impl StepMaps {
                         &mut x[self.states * lanes..],
                         lanes,
                     );
-                    per_block!(lanes, |first, W| s.map.apply::<W>(&x, &mut y, lanes, first));
+                    per_block!(lanes, |first, W| s
+                        .map
+                        .apply::<W>(&self.pool, &x, &mut y, lanes, first));
                     // The inputs are rewritten before every use, so only the
                     // state rows need to move to the next step's buffer.
                     std::mem::swap(&mut x, &mut y);
@@ -961,10 +1132,11 @@ mod tests {
         assert_eq!(sizes.iter().sum::<u32>(), 50);
         assert_eq!(sizes.iter().filter(|&&r| r == 2).count(), 10, "{sizes:?}");
         let dense = 50 * (50 + 5 * 4);
-        assert!(last.work() < dense * 2 / 3, "{} of {dense}", last.work());
+        assert!(last.work < dense * 2 / 3, "{} of {dense}", last.work);
     }
 
-    /// The paper case's maps pay at its 1000 frequencies, not at 16 (the
+    /// The paper case's maps pay at its 1000 frequencies (exact and
+    /// perturbation order 2), not at 16 (the
     /// tabulation is a solve of about 70 lanes), and not for a train of
     /// eight coaches coupled through the bridge.
     #[test]
