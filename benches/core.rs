@@ -359,6 +359,33 @@ fn kernel_16_frequencies(b: Bencher) {
     });
 }
 
+/// The 16 frequencies of the baseline through the tabulated maps, one
+/// thread, the maps made once outside the timing (they are shared by all
+/// 1000 frequencies of the case: `paper_exact_tabulation`).
+#[divan::bench(sample_count = 10)]
+fn maps_16_frequencies(b: Bencher) {
+    let r = paper();
+    let obs = vec![r.observables()[1].clone()];
+    let f = &r.freqs.hz[..BASELINE_FREQS];
+    let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, false);
+    let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, Some(&maps));
+    for (j, &fj) in f.iter().enumerate().step_by(5) {
+        let base = naive::body_acc(&r, fj);
+        let peak = base.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+        for (k, z) in base.iter().enumerate() {
+            assert!(
+                (chunk.amplitude(0, k, j) - z).norm() <= 1e-9 * peak,
+                "baseline differs at f = {fj}"
+            );
+        }
+    }
+    b.bench(|| {
+        solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, Some(&maps))
+            .0
+            .re[7]
+    });
+}
+
 /// Scaling: frequencies (250 → 4000) on the paper model, 1 s window.
 #[divan::bench(args = [250, 500, 1000, 2000, 4000], sample_count = 3)]
 fn scale_frequencies(b: Bencher, points: usize) {
