@@ -155,14 +155,13 @@ pub(crate) struct Packed {
 
 impl Packed {
     /// Packs the dense `n_rows × n_cols` matrix `m` (row-major) into `pool`.
-    /// Row `r` goes to destination row `dest[r]`, column `c` reads operand
+    /// Row `r` goes to destination row `r`, column `c` reads operand
     /// row `op_of[c]`; rows are grouped by `groups` (each a list of row
     /// indices) into panels, each panel's columns by `block[c]` into tiles,
     /// and exact zeros are skipped.
     fn new(
         m: &[f64],
         n_cols: usize,
-        dest: &[u32],
         op_of: &[u32],
         groups: &[Vec<usize>],
         block: &[u32],
@@ -206,7 +205,7 @@ impl Packed {
                     p.work += coef.len();
                 }
                 p.panels.push(head);
-                p.rows.extend(chunk.iter().map(|&r| dest[r]));
+                p.rows.extend(chunk.iter().map(|&r| r as u32));
             }
         }
         p
@@ -699,7 +698,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         .collect();
     let max_inputs = times.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
 
-    let identity: Vec<u32> = (0..(states + max_inputs).max(output_rows) as u32).collect();
+    let identity: Vec<u32> = (0..(states + max_inputs) as u32).collect();
     // Tile blocks of the columns: state c's order, the inputs after all.
     let per_block = dofs / n_blocks;
     let block: Vec<u32> = (0..states + max_inputs)
@@ -743,15 +742,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         let groups = components(&w.m, states, n_cols);
         let t0 = schedule.grid.time(n);
-        let packed = Packed::new(
-            &w.m,
-            n_cols,
-            &identity,
-            &identity,
-            &groups,
-            &block,
-            &mut w.local,
-        );
+        let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
         (
             ts.iter().map(|&t| t - t0).collect::<Vec<f64>>(),
             intern(packed, &mut w.local),
@@ -784,15 +775,7 @@ pub(crate) fn tabulate<S: Tabulable>(
             .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
             .collect();
         let rows = [(0..output_rows).collect()];
-        let packed = Packed::new(
-            &m,
-            n_cols,
-            &identity,
-            &op_of,
-            &rows,
-            &out_block,
-            &mut w.local,
-        );
+        let packed = Packed::new(&m, n_cols, &op_of, &rows, &out_block, &mut w.local);
         intern(packed, &mut w.local)
     };
     let init = || Worker {
