@@ -324,6 +324,21 @@ mod naive {
 
 const BASELINE_FREQS: usize = 16;
 
+/// Every fifth frequency of `chunk` (body acceleration, output 0) agrees
+/// with the naive baseline to 1e-9 of the peak.
+fn assert_matches_baseline(r: &ResolvedCase, chunk: &vbi_study::solve::FrfChunk, f: &[f64]) {
+    for (j, &fj) in f.iter().enumerate().step_by(5) {
+        let base = naive::body_acc(r, fj);
+        let peak = base.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+        for (k, z) in base.iter().enumerate() {
+            assert!(
+                (chunk.amplitude(0, k, j) - z).norm() <= 1e-9 * peak,
+                "baseline differs at f = {fj}"
+            );
+        }
+    }
+}
+
 #[divan::bench(sample_count = 3)]
 fn naive_baseline_16_frequencies(b: Bencher) {
     let r = paper();
@@ -342,16 +357,7 @@ fn kernel_16_frequencies(b: Bencher) {
     let f = &r.freqs.hz[..BASELINE_FREQS];
     // Same answer as the baseline to 1e-9 (relative to the peak).
     let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, None);
-    for (j, &fj) in f.iter().enumerate().step_by(5) {
-        let base = naive::body_acc(&r, fj);
-        let peak = base.iter().fold(0.0f64, |m, z| m.max(z.norm()));
-        for (k, z) in base.iter().enumerate() {
-            assert!(
-                (chunk.amplitude(0, k, j) - z).norm() <= 1e-9 * peak,
-                "baseline differs at f = {fj}"
-            );
-        }
-    }
+    assert_matches_baseline(&r, &chunk, f);
     b.bench(|| {
         solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, None)
             .0
@@ -369,16 +375,7 @@ fn maps_16_frequencies(b: Bencher) {
     let f = &r.freqs.hz[..BASELINE_FREQS];
     let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, false);
     let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, Some(&maps));
-    for (j, &fj) in f.iter().enumerate().step_by(5) {
-        let base = naive::body_acc(&r, fj);
-        let peak = base.iter().fold(0.0f64, |m, z| m.max(z.norm()));
-        for (k, z) in base.iter().enumerate() {
-            assert!(
-                (chunk.amplitude(0, k, j) - z).norm() <= 1e-9 * peak,
-                "baseline differs at f = {fj}"
-            );
-        }
-    }
+    assert_matches_baseline(&r, &chunk, f);
     b.bench(|| {
         solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, Some(&maps))
             .0

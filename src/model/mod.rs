@@ -155,8 +155,13 @@ pub(crate) mod testing {
 
     /// The paper's case (Tables 1–2) at 60 m/s, g = 9.8.
     pub fn paper_system() -> System {
+        paper_system_with(Vehicle::four_axle(&FourAxleParams::paper()))
+    }
+
+    /// `vehicle` (or a train) on the paper's bridge and contact, 60 m/s.
+    pub fn paper_system_with(vehicle: Vehicle) -> System {
         System::new(
-            Vehicle::four_axle(&FourAxleParams::paper()),
+            vehicle,
             Bridge::simply_supported(&[(30.0, 2.459e11, 3.14e4, 0.01); 3], 5),
             Contact {
                 stiffness: 1.5e8,

@@ -14,7 +14,7 @@ use super::lti::vehicle_on_rigid_track;
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
-use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, tabulate};
+use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate};
 use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
 
@@ -58,6 +58,25 @@ impl FrfChunk {
     pub fn norm_sqr(&self, output: usize, n: usize, j: usize) -> f64 {
         let i = self.index(output, n, j);
         self.re[i] * self.re[i] + self.im[i] * self.im[i]
+    }
+
+    /// The largest difference from `other` in output `output`, over the
+    /// largest magnitude of that output here (tests of one solve against
+    /// another).
+    #[cfg(test)]
+    pub(crate) fn max_diff_over_peak(&self, other: &FrfChunk, output: usize) -> f64 {
+        let per = self.times * self.freqs_hz.len();
+        let r = output * per..(output + 1) * per;
+        let (re, im) = (&self.re[r.clone()], &self.im[r.clone()]);
+        let peak = re.iter().chain(im).fold(0.0f64, |m, x| m.max(x.abs()));
+        let diff = r
+            .map(|i| {
+                (self.re[i] - other.re[i])
+                    .abs()
+                    .max((self.im[i] - other.im[i]).abs())
+            })
+            .fold(0.0f64, f64::max);
+        diff / peak
     }
 
     /// Stores lanes `[re_0 … re_{L−1}, im_0 … im_{L−1}]` of one output at `t_n`.
@@ -307,22 +326,6 @@ impl HarmonicStages {
             lanes: 2 * freqs_hz.len(),
         }
     }
-
-    /// Readies stage `k` at time `t` (see [`Staged::prepare`]).
-    pub fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
-        sys.configure(t, side, &mut self.cfg[k]);
-        if k == 0 {
-            // The last stage of the previous step was at this time.
-            self.input.swap(0, 2);
-        }
-        self.harmonic.fill_stage(t, &mut self.input[k]);
-    }
-
-    /// Configuration and track input of prepared stage `k`.
-    #[inline(always)]
-    pub fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
-        (&self.cfg[k], self.input[k].excitation(self.lanes, false))
-    }
 }
 
 /// Where a harmonic-input system takes each RK4 stage's configuration and
@@ -337,23 +340,17 @@ pub(crate) trait StageSource {
 
 impl StageSource for HarmonicStages {
     fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
-        HarmonicStages::prepare(self, sys, k, t, side)
+        sys.configure(t, side, &mut self.cfg[k]);
+        if k == 0 {
+            // The last stage of the previous step was at this time.
+            self.input.swap(0, 2);
+        }
+        self.harmonic.fill_stage(t, &mut self.input[k]);
     }
 
     #[inline(always)]
     fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
-        HarmonicStages::stage(self, k)
-    }
-}
-
-impl StageSource for UnitStages {
-    fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
-        UnitStages::prepare(self, sys, k, t, side)
-    }
-
-    #[inline(always)]
-    fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
-        UnitStages::stage(self, k)
+        (&self.cfg[k], self.input[k].excitation(self.lanes, false))
     }
 }
 
@@ -440,47 +437,20 @@ pub fn solve_exact(
     out
 }
 
-/// The exact system on unit inputs, with its outputs: what [`exact_maps`]
-/// tabulates.
-struct ExactUnits<'a> {
-    frf: ExactFrf<'a, UnitStages>,
-    observables: &'a [Observable],
-    cfg: Configuration,
-    scratch: Vec<f64>,
-}
+/// The exact system: what [`exact_maps`] tabulates.
+impl<'a> Tabulable for UnitSystem<'a, ExactFrf<'a, UnitStages>> {
+    type System = ExactFrf<'a, UnitStages>;
 
-impl Staged for ExactUnits<'_> {
-    fn prepare(&mut self, k: usize, t: f64, side: f64) {
-        self.frf.prepare(k, t, side);
+    fn staged(&mut self) -> &mut Self::System {
+        &mut self.system
     }
 
-    fn scratch_rows(&self) -> usize {
-        self.frf.scratch_rows()
-    }
-
-    #[inline(always)]
-    fn accelerations<const W: usize>(
-        &self,
-        k: usize,
-        first: usize,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
-        scratch: &mut [f64],
-        sink: &mut impl RowSink<W>,
-    ) {
-        self.frf
-            .accelerations::<W>(k, first, u, v, s_in, scratch, sink);
-    }
-}
-
-impl Tabulable for ExactUnits<'_> {
     fn dofs(&self) -> usize {
-        self.frf.sys.n_dofs()
+        self.system.sys.n_dofs()
     }
 
     fn units(&mut self) -> &mut UnitStages {
-        &mut self.frf.stages
+        &mut self.system.stages
     }
 
     fn output_rows(&self) -> usize {
@@ -497,7 +467,7 @@ impl Tabulable for ExactUnits<'_> {
         lanes: usize,
         out: &mut [f64],
     ) {
-        let sys = self.frf.sys;
+        let sys = self.system.sys;
         sys.configure(t, side, &mut self.cfg);
         let mut a = vec![0.0; sys.n_dofs() * lanes];
         let mut forces = vec![0.0; sys.n_wheels() * lanes];
@@ -527,8 +497,8 @@ pub fn exact_maps(
     observables: &[Observable],
     parallel: bool,
 ) -> StepMaps {
-    let make = || ExactUnits {
-        frf: ExactFrf {
+    let make = || UnitSystem {
+        system: ExactFrf {
             sys,
             stages: UnitStages::new(sys, schedule.grid.step),
         },

@@ -22,7 +22,7 @@ use super::frf::{FrfChunk, HarmonicStages, StageSource, initial_state};
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
-use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, tabulate};
+use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate};
 use crate::model::operator::RowSink;
 use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
 use crate::model::quadrature::GAUSS_8;
@@ -549,55 +549,29 @@ fn record(
     }
 }
 
-/// The perturbation series on unit inputs, with its order terms as
-/// outputs: what [`perturbation_maps`] tabulates.
-struct SeriesUnits<'a> {
-    series: Series<'a, UnitStages>,
-    observables: &'a [Observable],
-    cfg: Configuration,
-    scratch: Vec<f64>,
-}
+/// The perturbation series, its order terms the outputs: what
+/// [`perturbation_maps`] tabulates.
+impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
+    type System = Series<'a, UnitStages>;
 
-impl Staged for SeriesUnits<'_> {
-    fn prepare(&mut self, k: usize, t: f64, side: f64) {
-        self.series.prepare(k, t, side);
+    fn staged(&mut self) -> &mut Self::System {
+        &mut self.system
     }
 
-    fn scratch_rows(&self) -> usize {
-        self.series.scratch_rows()
-    }
-
-    #[inline(always)]
-    fn accelerations<const W: usize>(
-        &self,
-        k: usize,
-        first: usize,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
-        scratch: &mut [f64],
-        sink: &mut impl RowSink<W>,
-    ) {
-        self.series
-            .accelerations::<W>(k, first, u, v, s_in, scratch, sink);
-    }
-}
-
-impl Tabulable for SeriesUnits<'_> {
     fn dofs(&self) -> usize {
-        (self.series.order + 1) * self.series.sys.n_dofs()
+        (self.system.order + 1) * self.system.sys.n_dofs()
     }
 
     fn blocks(&self) -> usize {
-        self.series.order + 1
+        self.system.order + 1
     }
 
     fn units(&mut self) -> &mut UnitStages {
-        &mut self.series.stages
+        &mut self.system.stages
     }
 
     fn output_rows(&self) -> usize {
-        self.observables.len() * (self.series.order + 1)
+        self.observables.len() * (self.system.order + 1)
     }
 
     fn outputs(
@@ -610,7 +584,7 @@ impl Tabulable for SeriesUnits<'_> {
         lanes: usize,
         out: &mut [f64],
     ) {
-        let s = &self.series;
+        let s = &self.system;
         let orders = s.order + 1;
         let mut a = vec![0.0; orders * s.sys.n_dofs() * lanes];
         let mut forces = vec![0.0; orders * s.sys.n_wheels() * lanes];
@@ -651,8 +625,8 @@ pub fn perturbation_maps(
             stages: UnitStages::new(sys, schedule.grid.step),
         };
         let scratch = vec![0.0; series.scratch_rows() * BLOCK];
-        SeriesUnits {
-            series,
+        UnitSystem {
+            system: series,
             observables,
             cfg: sys.new_configuration(),
             scratch,
@@ -709,36 +683,11 @@ mod tests {
         let (lane, lane_figs) = solve_perturbation(&sys, &sch, &freqs, &obs, 2);
         let maps = perturbation_maps(&sys, &sch, &obs, 2, true);
         let (tab, tab_figs) = solve_perturbation_with(&maps, &sys, &freqs, &obs, 2, grid.len());
-        let peak = lane
-            .re
-            .iter()
-            .chain(&lane.im)
-            .fold(0.0f64, |m, x| m.max(x.abs()));
-        let err = (0..lane.re.len())
-            .map(|i| {
-                (lane.re[i] - tab.re[i])
-                    .abs()
-                    .max((lane.im[i] - tab.im[i]).abs())
-            })
-            .fold(0.0f64, f64::max);
         // Per output: the peaks differ by orders of magnitude between outputs.
-        let per = grid.len() * freqs.len();
         for o in 0..obs.len() {
-            let r = o * per..(o + 1) * per;
-            let peak = lane.re[r.clone()]
-                .iter()
-                .chain(&lane.im[r.clone()])
-                .fold(0.0f64, |m, x| m.max(x.abs()));
-            let err = r
-                .map(|i| {
-                    (lane.re[i] - tab.re[i])
-                        .abs()
-                        .max((lane.im[i] - tab.im[i]).abs())
-                })
-                .fold(0.0f64, f64::max);
-            assert!(err <= 1e-10 * peak, "output {o}: {err:e} of {peak:e}");
+            let rel = lane.max_diff_over_peak(&tab, o);
+            assert!(rel <= 1e-10, "output {o}: {rel:e} of the peak");
         }
-        assert!(err <= 1e-10 * peak);
         for (a, b) in lane_figs.term_max.iter().zip(&tab_figs.term_max) {
             assert!((a - b).abs() <= 1e-10 * a.abs().max(1e-300), "{a} {b}");
         }

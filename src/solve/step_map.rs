@@ -31,10 +31,11 @@ use num_complex::Complex64;
 use std::f64::consts::PI;
 
 use super::Method;
+use super::frf::StageSource;
 use super::rk4::{Rk4, Staged};
 use super::schedule::{Schedule, Substep};
 use crate::model::operator::{BLOCK, per_block, row_mut};
-use crate::model::{Configuration, Excitation, System};
+use crate::model::{Configuration, Excitation, Observable, System};
 
 /// Rows per panel of the product kernel: six rows of a 16-lane block are
 /// twelve AVX-512 accumulators, two loads per six multiply–adds.
@@ -85,6 +86,7 @@ impl Pool {
         (self.tiles.len() - 1) as u32
     }
 
+    #[inline(always)]
     fn tile(&self, t: u32) -> (&TileHead, &[u32], &[f64]) {
         let h = &self.tiles[t as usize];
         let ops = &self.ops[h.ops as usize..][..h.n_ops as usize];
@@ -311,8 +313,11 @@ pub struct StepMaps {
 }
 
 /// A harmonic-input system whose maps [`tabulate`] can tabulate: a
-/// [`Staged`] system driven by [`UnitStages`].
-pub(crate) trait Tabulable: Staged {
+/// [`Staged`] system driven by [`UnitStages`], with its outputs.
+pub(crate) trait Tabulable {
+    type System: Staged;
+    /// The system RK4 advances.
+    fn staged(&mut self) -> &mut Self::System;
     /// DOFs of the (stacked) state.
     fn dofs(&self) -> usize;
     /// Equal blocks the stacked state is made of (its orders); a map's
@@ -338,6 +343,15 @@ pub(crate) trait Tabulable: Staged {
         lanes: usize,
         out: &mut [f64],
     );
+}
+
+/// A system on unit inputs with the work space its outputs need: what
+/// [`tabulate`] tabulates (the exact system or the perturbation series).
+pub(crate) struct UnitSystem<'a, X> {
+    pub system: X,
+    pub observables: &'a [Observable],
+    pub cfg: Configuration,
+    pub scratch: Vec<f64>,
 }
 
 /// Unit track inputs: at each stage time, `r_i = 1` on the lane of wheel
@@ -383,9 +397,10 @@ impl UnitStages {
         self.times.clear();
         self.times.extend_from_slice(times);
     }
+}
 
-    /// Readies stage `k` at time `t` (see [`Staged::prepare`]).
-    pub fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
+impl StageSource for UnitStages {
+    fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
         sys.configure(t, side, &mut self.cfg[k]);
         let j = self
             .times
@@ -400,9 +415,8 @@ impl UnitStages {
         }
     }
 
-    /// Configuration and input of prepared stage `k`.
     #[inline(always)]
-    pub fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
+    fn stage(&self, k: usize) -> (&Configuration, Excitation<'_>) {
         (
             &self.cfg[k],
             Excitation {
@@ -684,8 +698,9 @@ pub(crate) fn tabulate<S: Tabulable>(
 ) -> StepMaps {
     let probe = make();
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
-    let scratch_rows = probe.scratch_rows();
     let n_blocks = probe.blocks();
+    let mut probe = probe;
+    let scratch_rows = probe.staged().scratch_rows();
     drop(probe);
     let states = 2 * dofs;
     let wheels = sys.n_wheels();
@@ -728,7 +743,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         w.system.units().reset(lanes, states, ts);
         unit_states_into(dofs, lanes, &mut w.u, &mut w.v);
         for &sub in &schedule.intervals[n] {
-            w.rk.step(&mut w.system, sub, lanes, &mut w.u, &mut w.v);
+            w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
         }
         // Row r of the map: state r after the interval, one column per lane.
         w.m.clear();
@@ -1083,19 +1098,8 @@ mod tests {
             let maps = exact_maps(&sys, &sch, &obs, parallel);
             let tab = solve_exact_with(&maps, &sys, &sch, &freqs, &obs);
             for o in 0..obs.len() {
-                let range = o * grid.len() * freqs.len()..(o + 1) * grid.len() * freqs.len();
-                let peak = rk4.re[range.clone()]
-                    .iter()
-                    .chain(&rk4.im[range.clone()])
-                    .fold(0.0f64, |m, x| m.max(x.abs()));
-                let err = range
-                    .map(|i| {
-                        (rk4.re[i] - tab.re[i])
-                            .abs()
-                            .max((rk4.im[i] - tab.im[i]).abs())
-                    })
-                    .fold(0.0f64, f64::max);
-                assert!(err <= 1e-11 * peak, "output {o}: {err:e} of peak {peak:e}");
+                let rel = rk4.max_diff_over_peak(&tab, o);
+                assert!(rel <= 1e-11, "output {o}: {rel:e} of the peak");
             }
         }
     }
@@ -1124,7 +1128,8 @@ mod tests {
     /// eight coaches coupled through the bridge.
     #[test]
     fn tabulation_pays_where_measured() {
-        use crate::model::{Bridge, Contact, FourAxleParams, Vehicle};
+        use crate::model::testing::paper_system_with;
+        use crate::model::{FourAxleParams, Vehicle};
         let sys = paper_system();
         let grid = TimeGrid::new(2.0, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
@@ -1137,17 +1142,7 @@ mod tests {
         ));
         assert!(!tabulation_pays(&sys, &sch, 16, Method::Exact));
         let coach = Vehicle::four_axle(&FourAxleParams::paper());
-        let train = Vehicle::train(&vec![coach; 8], &[7.5; 8]);
-        let long = System::new(
-            train,
-            Bridge::simply_supported(&[(30.0, 2.459e11, 3.14e4, 0.01); 3], 5),
-            Contact {
-                stiffness: 1.5e8,
-                damping: 1.8e5,
-            },
-            60.0,
-            9.8,
-        );
+        let long = paper_system_with(Vehicle::train(&vec![coach; 8], &[7.5; 8]));
         let grid = TimeGrid::new(1.0, 0.001);
         let sch = Schedule::new(grid, 2, &long.crossing_times(grid.end()));
         assert!(!tabulation_pays(&long, &sch, 250, Method::Exact));
