@@ -441,7 +441,7 @@ impl System {
     }
 
     /// The dynamic contact forces `F_i = k_c δ_i + c_c δ̇_i` of every lane
-    /// into `forces[i * lanes + l]` (see [`Self::contact_rows_block`]).
+    /// into `forces[i * lanes + l]` (see `contact_rows_block`).
     pub fn contact_forces(
         &self,
         cfg: &Configuration,

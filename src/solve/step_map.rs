@@ -11,7 +11,7 @@
 //!
 //! `A(t)`, `B(t)` are real and the same for every frequency, so `Φ_n`, `Γ_n`
 //! are tabulated once per case, by RK4 itself on unit states and unit inputs
-//! ([`tabulate`]). Every frequency's step is then a dense product over the
+//! (`tabulate`). Every frequency's step is then a dense product over the
 //! states the step couples, which runs at the machine's multiply–add rate
 //! instead of the sparse operator's load-bound one, and gives RK4's result
 //! to rounding (the map is the RK4 step, evaluated in another order).
@@ -19,7 +19,7 @@
 //! Only the wheel–rail contact carries the track into the equations, as
 //! `k_c r_i + c_c ṙ_i = k_c (1 + jω c_c/k_c) r_i` for a track wave, so one
 //! input per wheel and stage time suffices: the response to `r_i = 1`,
-//! `ṙ_i = 0`, driven by `p_i = (1 + jω c_c/k_c) r_i` ([`HarmonicInput`]).
+//! `ṙ_i = 0`, driven by `p_i = (1 + jω c_c/k_c) r_i` (`HarmonicInput`).
 //!
 //! The maps' sparsity is found, not assumed: the states are grouped into
 //! the connected components of each map's nonzero pattern (a span with no
