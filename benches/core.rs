@@ -127,6 +127,42 @@ fn paper_perturbation_2(b: Bencher) {
     b.bench(|| sd(&r, Method::Perturbation { order: 2 }));
 }
 
+/// Tabulating perturbation order 2's step maps of the paper case (2 threads).
+#[divan::bench(sample_count = 3)]
+fn paper_perturbation_2_tabulation(b: Bencher) {
+    let r = paper();
+    let obs = r.observables();
+    b.bench(|| vbi_study::solve::perturbation_maps(&r.system, &r.schedule, &obs, 2, true).work());
+}
+
+/// Perturbation order 2's frequency chunks through tabulated maps (2
+/// threads), the maps made once outside the timing.
+#[divan::bench(sample_count = 3)]
+fn paper_perturbation_2_stepping(b: Bencher) {
+    use rayon::prelude::*;
+    let r = paper();
+    let obs = r.observables();
+    let maps = vbi_study::solve::perturbation_maps(&r.system, &r.schedule, &obs, 2, true);
+    eprintln!(
+        "perturbation maps: {} multiply-adds per lane, {:.1} MB",
+        maps.work(),
+        maps.bytes() as f64 / 1e6
+    );
+    let times = r.schedule.grid.len();
+    b.bench(|| {
+        r.freqs
+            .chunks(vbi_study::plan::FRF_CHUNK)
+            .into_par_iter()
+            .map(|c| {
+                let f = &r.freqs.hz[c];
+                let (chunk, _) =
+                    vbi_study::solve::solve_perturbation_with(&maps, &r.system, f, &obs, 2, times);
+                chunk.re[77]
+            })
+            .sum::<f64>()
+    });
+}
+
 /// Perturbation order 2 through the RK4 lane kernel (session 4's path).
 #[divan::bench(sample_count = 3)]
 fn paper_perturbation_2_lanes(b: Bencher) {

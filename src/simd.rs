@@ -10,15 +10,25 @@
 //! operations, and a fused multiply–add is exactly rounded whether it comes
 //! from the CPU or, on a CPU without FMA, from the C library (much slower).
 
+/// Whether [`widest`] runs its closure compiled for AVX-512.
+pub fn has_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// Runs `f` compiled for AVX-512 with FMA, else AVX2 with FMA, when the CPU
 /// has them; otherwise as the baseline build.
 #[inline(always)]
 pub fn widest<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
+        if has_avx512() {
             // SAFETY: the CPU has just been checked to support AVX-512F and FMA.
             return unsafe { avx512(f) };
         }

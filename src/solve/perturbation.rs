@@ -562,6 +562,9 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
         (self.system.order + 1) * self.system.sys.n_dofs()
     }
 
+    /// Every order `k ≥ 1` obeys order 0's homogeneous equations driven by
+    /// order `k − 1` alone (order 0 by the track): block Toeplitz, as
+    /// [`Tabulable::blocks`] needs.
     fn blocks(&self) -> usize {
         self.system.order + 1
     }

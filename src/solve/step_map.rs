@@ -24,7 +24,7 @@
 //! The maps' sparsity is found, not assumed: the states are grouped into
 //! the connected components of each map's nonzero pattern (a span with no
 //! wheel on it is a set of free oscillators, two states each), rows are
-//! packed in panels of up to [`PANEL`] rows within a component, and each
+//! packed in panels of up to [`panel_rows`] rows within a component, and each
 //! panel lists only the operand rows it reads.
 
 use num_complex::Complex64;
@@ -37,9 +37,15 @@ use super::schedule::{Schedule, Substep};
 use crate::model::operator::{BLOCK, per_block, row_mut};
 use crate::model::{Configuration, Excitation, Observable, System};
 
-/// Rows per panel of the product kernel: six rows of a 16-lane block are
-/// twelve AVX-512 accumulators, two loads per six multiply–adds.
-pub const PANEL: usize = 6;
+/// Rows per panel of the product kernel on the CPU it runs on: six rows
+/// of a 16-lane block are twelve of AVX-512's 32 registers (two loads per
+/// six multiply–adds); with AVX2's 16 registers, six rows (24
+/// accumulators) spill and three (12) do not — measured on a Zen 1 EPYC,
+/// 3 rows instead of 6 took the paper case's exact stepping from 700 to
+/// 587 ms and perturbation order 2's from 6.18 to 4.82 s (BENCHMARKS.md).
+pub fn panel_rows() -> usize {
+    if crate::simd::has_avx512() { 6 } else { 3 }
+}
 
 /// One panel: `n_rows` destination rows, summed over its tiles.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -172,11 +178,12 @@ impl Packed {
         let nz = Nonzeros::new(m, groups.iter().map(Vec::len).sum(), n_cols);
         let n_blocks = block.iter().max().map_or(0, |&b| b as usize + 1);
         let mut p = Packed::default();
+        let panel = panel_rows();
         let mut seen = vec![0u64; nz.words];
         let mut by_block: Vec<Vec<usize>> = vec![Vec::new(); n_blocks];
         let (mut ops, mut coef) = (Vec::new(), Vec::new());
         for g in groups {
-            for chunk in g.chunks(PANEL) {
+            for chunk in g.chunks(panel) {
                 seen.fill(0);
                 for &r in chunk {
                     for (s, &w) in seen.iter_mut().zip(nz.row(r)) {
@@ -320,9 +327,14 @@ pub(crate) trait Tabulable {
     fn staged(&mut self) -> &mut Self::System;
     /// DOFs of the (stacked) state.
     fn dofs(&self) -> usize;
-    /// Equal blocks the stacked state is made of (its orders); a map's
-    /// columns are tiled by block, so that blocks equal in every interval
-    /// are stored once.
+    /// Equal blocks the stacked state is made of (its orders). The system
+    /// must be block lower-triangular Toeplitz over them: block `k` obeys
+    /// the same homogeneous equations as block 0, driven only by block
+    /// `k − 1` and (block 0 only) by the track. The response to a unit
+    /// state in block `b` is then that to the same unit state in block 0
+    /// moved down by `b` blocks, so only block 0 is integrated; and a
+    /// map's columns are tiled by block, so that blocks equal in every
+    /// interval are stored once.
     fn blocks(&self) -> usize {
         1
     }
@@ -450,22 +462,61 @@ fn padded(n: usize) -> usize {
     n.div_ceil(BLOCK) * BLOCK
 }
 
-/// Unit states: lane `d` has `u_d = 1`, lane `dofs + d` has `v_d = 1`.
+/// Unit states of a state of `dofs` DOFs: lane `d` has `u_d = 1`, lane
+/// `dofs + d` has `v_d = 1`.
 fn unit_states(dofs: usize, lanes: usize) -> (Vec<f64>, Vec<f64>) {
     let (mut u, mut v) = (Vec::new(), Vec::new());
-    unit_states_into(dofs, lanes, &mut u, &mut v);
+    unit_states_into(dofs, dofs, lanes, &mut u, &mut v);
     (u, v)
 }
 
-/// [`unit_states`] into reused buffers.
-fn unit_states_into(dofs: usize, lanes: usize, u: &mut Vec<f64>, v: &mut Vec<f64>) {
+/// Unit states of the first `units` of `dofs` DOFs (lane `d`: `u_d = 1`,
+/// lane `units + d`: `v_d = 1`), the other DOFs at rest, into reused
+/// buffers.
+fn unit_states_into(dofs: usize, units: usize, lanes: usize, u: &mut Vec<f64>, v: &mut Vec<f64>) {
     for x in [&mut *u, &mut *v] {
         x.clear();
         x.resize(dofs * lanes, 0.0);
     }
-    for d in 0..dofs {
+    for d in 0..units {
         u[d * lanes + d] = 1.0;
-        v[d * lanes + dofs + d] = 1.0;
+        v[d * lanes + units + d] = 1.0;
+    }
+}
+
+/// The dense map (`states` rows of `n_cols`, state columns then inputs)
+/// of a block lower-triangular Toeplitz system (see
+/// [`Tabulable::blocks`]) from its RK4 run on block 0's unit states
+/// ([`unit_states_into`] with `units = per_block`) and the inputs after
+/// them: rows `u`, `v` of `dofs` DOFs, `lanes` apart.
+#[allow(clippy::too_many_arguments)]
+fn shifted_map(
+    u: &[f64],
+    v: &[f64],
+    dofs: usize,
+    per_block: usize,
+    lanes: usize,
+    n_cols: usize,
+    m: &mut Vec<f64>,
+) {
+    let states = 2 * dofs;
+    m.clear();
+    m.resize(states * n_cols, 0.0);
+    for r in 0..states {
+        let (x, q) = if r < dofs { (u, r) } else { (v, r - dofs) };
+        let dst = &mut m[r * n_cols..(r + 1) * n_cols];
+        // Block b's units drive row q's block through block q/per_block − b
+        // of block 0's response; the blocks above q's stay zero.
+        for b in 0..=q / per_block {
+            let src = &x[(q - b * per_block) * lanes..];
+            for unit in 0..2 {
+                let c = unit * dofs + b * per_block;
+                dst[c..c + per_block]
+                    .copy_from_slice(&src[unit * per_block..(unit + 1) * per_block]);
+            }
+        }
+        let inputs = &x[q * lanes + 2 * per_block..];
+        dst[states..].copy_from_slice(&inputs[..n_cols - states]);
     }
 }
 
@@ -587,8 +638,9 @@ const MAP_BUDGET: f64 = 256e6;
 /// series of order `K` couples every state through `C̄, K̄`: its maps are
 /// block lower-triangular over the `K + 1` orders, about `(2n)²(K+1)(K+2)/2`
 /// plus the inputs, against about `20·n` per order and stage. Tabulating
-/// costs one RK4 solve of about `2n(K+1) + wheels·stage times` lanes, so
-/// the maps need enough frequencies to share it.
+/// costs one RK4 solve of about `2n + wheels·stage times` lanes (the
+/// orders' blocks are shifted copies of order 0's, [`Tabulable::blocks`]),
+/// so the maps need enough frequencies to share it.
 pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: Method) -> bool {
     let n = sys.n_dofs();
     let nv = sys.vehicle.n_dofs();
@@ -623,7 +675,7 @@ pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: 
                 // The order-to-same-order blocks are shared by the intervals.
                 stored += m * m * k * (k - 1.0) / 2.0 + k * m * inputs;
                 sparse += stages * k * 20.0 * n as f64;
-                tab_lanes = f64::max(tab_lanes, k * m + inputs);
+                tab_lanes = f64::max(tab_lanes, m + inputs);
             }
         }
     }
@@ -739,22 +791,14 @@ pub(crate) fn tabulate<S: Tabulable>(
     let step_map = |w: &mut Worker<S>, n: usize| {
         let ts = &times[n];
         let n_cols = states + ts.len() * wheels;
-        let lanes = padded(n_cols);
-        w.system.units().reset(lanes, states, ts);
-        unit_states_into(dofs, lanes, &mut w.u, &mut w.v);
+        let units = 2 * per_block;
+        let lanes = padded(units + ts.len() * wheels);
+        w.system.units().reset(lanes, units, ts);
+        unit_states_into(dofs, per_block, lanes, &mut w.u, &mut w.v);
         for &sub in &schedule.intervals[n] {
             w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
         }
-        // Row r of the map: state r after the interval, one column per lane.
-        w.m.clear();
-        for r in 0..states {
-            let src = if r < dofs {
-                &w.u[r * lanes..]
-            } else {
-                &w.v[(r - dofs) * lanes..]
-            };
-            w.m.extend_from_slice(&src[..n_cols]);
-        }
+        shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, &mut w.m);
         let groups = components(&w.m, states, n_cols);
         let t0 = schedule.grid.time(n);
         let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
