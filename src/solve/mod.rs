@@ -2,6 +2,7 @@
 //! perturbation series, the mean response to the moving static loads, and
 //! the step rule they share. Pure functions of a [`crate::model::System`].
 
+pub mod block_basis;
 pub mod frf;
 pub mod lti;
 pub mod mean;

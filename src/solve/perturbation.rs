@@ -569,6 +569,11 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
         self.system.order + 1
     }
 
+    /// Every order's homogeneous equations are the averaged system's.
+    fn invariant_blocks(&self) -> bool {
+        true
+    }
+
     fn units(&mut self) -> &mut UnitStages {
         &mut self.system.stages
     }
@@ -667,11 +672,28 @@ mod tests {
     use crate::model::{Observable, Quantity};
     use crate::solve::schedule::TimeGrid;
 
-    /// Over the first crossings, the tabulated maps give the lane solve's
-    /// sums and term sizes to rounding.
+    /// Over the first crossings, the tabulated maps (in the block basis)
+    /// give the lane solve's sums and term sizes to rounding: on the
+    /// paper's case, and with 10 modes per span (a larger, worse
+    /// conditioned basis).
     #[test]
     fn maps_reproduce_the_rk4_series() {
-        let sys = paper_system();
+        use crate::model::bridge::Bridge;
+        use crate::model::vehicle::{FourAxleParams, Vehicle};
+        let paper = paper_system();
+        let ten_modes = System::new(
+            Vehicle::four_axle(&FourAxleParams::paper()),
+            Bridge::simply_supported(&[(30.0, 2.459e11, 3.14e4, 0.01); 3], 10),
+            paper.contacts[0],
+            paper.speed,
+            9.8,
+        );
+        for (case, sys) in [("paper", paper), ("10 modes", ten_modes)] {
+            series_matches_lanes(case, &sys);
+        }
+    }
+
+    fn series_matches_lanes(case: &str, sys: &System) {
         let grid = TimeGrid::new(0.35, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
         let obs = vec![
@@ -679,17 +701,18 @@ mod tests {
                 dof: 0,
                 quantity: Quantity::Acceleration,
             },
-            Observable::bridge_point(&sys, 0, 0.5, Quantity::Acceleration),
+            Observable::bridge_point(sys, 0, 0.5, Quantity::Acceleration),
             Observable::ContactForce { wheel: 0 },
         ];
         let freqs: Vec<f64> = (0..5).map(|j| 1.1 + 11.3 * j as f64).collect();
-        let (lane, lane_figs) = solve_perturbation(&sys, &sch, &freqs, &obs, 2);
-        let maps = perturbation_maps(&sys, &sch, &obs, 2, true);
-        let (tab, tab_figs) = solve_perturbation_with(&maps, &sys, &freqs, &obs, 2, grid.len());
+        let (lane, lane_figs) = solve_perturbation(sys, &sch, &freqs, &obs, 2);
+        let maps = perturbation_maps(sys, &sch, &obs, 2, true);
+        assert!(maps.in_block_basis(), "{case}: no block basis");
+        let (tab, tab_figs) = solve_perturbation_with(&maps, sys, &freqs, &obs, 2, grid.len());
         // Per output: the peaks differ by orders of magnitude between outputs.
         for o in 0..obs.len() {
             let rel = lane.max_diff_over_peak(&tab, o);
-            assert!(rel <= 1e-10, "output {o}: {rel:e} of the peak");
+            assert!(rel <= 1e-10, "{case}, output {o}: {rel:e} of the peak");
         }
         for (a, b) in lane_figs.term_max.iter().zip(&tab_figs.term_max) {
             assert!((a - b).abs() <= 1e-10 * a.abs().max(1e-300), "{a} {b}");

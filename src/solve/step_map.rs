@@ -27,10 +27,12 @@
 //! packed in panels of up to [`panel_rows`] rows within a component, and each
 //! panel lists only the operand rows it reads.
 
+use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
 use super::Method;
+use super::block_basis::BlockBasis;
 use super::frf::StageSource;
 use super::rk4::{Rk4, Staged};
 use super::schedule::{Schedule, Substep};
@@ -306,6 +308,11 @@ struct StepMap {
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepMaps {
     dofs: usize,
+    /// DOFs per block of the stacked state.
+    per_block: usize,
+    /// With a [`BlockBasis`], its `V⁻¹`: the state rows hold each block's
+    /// coordinates in that basis ([`coordinate_row`]).
+    v_inv: Option<DMatrix<f64>>,
     states: usize,
     wheels: usize,
     max_inputs: usize,
@@ -339,6 +346,13 @@ pub(crate) trait Tabulable {
         1
     }
     fn units(&mut self) -> &mut UnitStages;
+    /// Whether each block's homogeneous equations are time-invariant (the
+    /// perturbation series' averaged system), so that one basis
+    /// ([`BlockBasis`]) makes the order-to-same-order blocks of every map
+    /// block diagonal.
+    fn invariant_blocks(&self) -> bool {
+        false
+    }
     /// Rows of [`Self::outputs`].
     fn output_rows(&self) -> usize;
     /// The outputs of every lane at output time `t` (configured at `side`)
@@ -462,33 +476,64 @@ fn padded(n: usize) -> usize {
     n.div_ceil(BLOCK) * BLOCK
 }
 
-/// Unit states of a state of `dofs` DOFs: lane `d` has `u_d = 1`, lane
-/// `dofs + d` has `v_d = 1`.
-fn unit_states(dofs: usize, lanes: usize) -> (Vec<f64>, Vec<f64>) {
-    let (mut u, mut v) = (Vec::new(), Vec::new());
-    unit_states_into(dofs, dofs, lanes, &mut u, &mut v);
-    (u, v)
+/// Row of the state of block `k` (of `per` DOFs) holding its basis
+/// coordinate `j` (`u` coordinates first, then `v`), in a stacked state of
+/// `dofs` DOFs whose `u` rows come first: also the map column of that
+/// coordinate.
+fn coordinate_row(dofs: usize, per: usize, k: usize, j: usize) -> usize {
+    if j < per {
+        k * per + j
+    } else {
+        dofs + k * per + j - per
+    }
 }
 
-/// Unit states of the first `units` of `dofs` DOFs (lane `d`: `u_d = 1`,
-/// lane `units + d`: `v_d = 1`), the other DOFs at rest, into reused
-/// buffers.
-fn unit_states_into(dofs: usize, units: usize, lanes: usize, u: &mut Vec<f64>, v: &mut Vec<f64>) {
+/// The states of the basis vectors (the columns of `basis`, `2·per` rows;
+/// unit vectors without one) of blocks `0 .. blocks` of a stacked state of
+/// `dofs` DOFs, one per lane: block `k`'s `u` coordinate `j` on lane
+/// `k·per + j`, its `v` coordinates after all blocks' `u` ones (lane
+/// `blocks·per + k·per + j`). Into reused buffers of `lanes` lanes.
+#[allow(clippy::too_many_arguments)]
+fn unit_states_into(
+    dofs: usize,
+    per: usize,
+    blocks: usize,
+    basis: Option<&DMatrix<f64>>,
+    lanes: usize,
+    u: &mut Vec<f64>,
+    v: &mut Vec<f64>,
+) {
     for x in [&mut *u, &mut *v] {
         x.clear();
         x.resize(dofs * lanes, 0.0);
     }
-    for d in 0..units {
-        u[d * lanes + d] = 1.0;
-        v[d * lanes + units + d] = 1.0;
+    let half = blocks * per;
+    for k in 0..blocks {
+        for j in 0..2 * per {
+            let lane = match j < per {
+                true => k * per + j,
+                false => half + k * per + j - per,
+            };
+            for i in 0..2 * per {
+                let value = match basis {
+                    Some(b) => b[(i, j)],
+                    None => f64::from(u8::from(i == j)),
+                };
+                let (x, d) = match i < per {
+                    true => (&mut *u, i),
+                    false => (&mut *v, i - per),
+                };
+                x[(k * per + d) * lanes + lane] = value;
+            }
+        }
     }
 }
 
 /// The dense map (`states` rows of `n_cols`, state columns then inputs)
 /// of a block lower-triangular Toeplitz system (see
-/// [`Tabulable::blocks`]) from its RK4 run on block 0's unit states
-/// ([`unit_states_into`] with `units = per_block`) and the inputs after
-/// them: rows `u`, `v` of `dofs` DOFs, `lanes` apart.
+/// [`Tabulable::blocks`]) from its RK4 run on block 0's basis states
+/// ([`unit_states_into`] with one block) and the inputs after them: rows
+/// `u`, `v` of `dofs` DOFs, `lanes` apart.
 #[allow(clippy::too_many_arguments)]
 fn shifted_map(
     u: &[f64],
@@ -687,6 +732,79 @@ pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: 
     share > 0.0 && dense <= DENSE_ADVANTAGE * share * sparse && stored * 8.0 <= MAP_BUDGET
 }
 
+/// Block 0's basis-state responses (rows `u`, `v` of `blocks` blocks of
+/// `per` DOFs, `lanes` apart, the first `used` lanes) into the basis: each
+/// block's `2·per` rows times `V⁻¹`.
+fn rows_to_basis(
+    basis: &BlockBasis,
+    per: usize,
+    blocks: usize,
+    lanes: usize,
+    used: usize,
+    u: &mut [f64],
+    v: &mut [f64],
+) {
+    let dim = 2 * per;
+    for k in 0..blocks {
+        let at = |i: usize| match i < per {
+            true => (k * per + i) * lanes,
+            false => (k * per + i - per) * lanes,
+        };
+        let g = DMatrix::from_fn(dim, used, |i, c| match i < per {
+            true => u[at(i) + c],
+            false => v[at(i) + c],
+        });
+        let h = &basis.v_inv * g;
+        for i in 0..dim {
+            let row = match i < per {
+                true => &mut u[at(i)..at(i) + used],
+                false => &mut v[at(i)..at(i) + used],
+            };
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = h[(i, c)];
+            }
+        }
+    }
+}
+
+/// Drops from a map in the basis (`n_cols` columns) its order-to-same-order
+/// entries between clusters: rounding only, since the basis makes those
+/// blocks block diagonal.
+fn drop_between_clusters(
+    basis: &BlockBasis,
+    dofs: usize,
+    per: usize,
+    blocks: usize,
+    n_cols: usize,
+    m: &mut [f64],
+) {
+    for k in 0..blocks {
+        for i in 0..2 * per {
+            let r = coordinate_row(dofs, per, k, i);
+            for j in 0..2 * per {
+                if basis.cluster[i] != basis.cluster[j] {
+                    m[r * n_cols + coordinate_row(dofs, per, k, j)] = 0.0;
+                }
+            }
+        }
+    }
+}
+
+/// The first interval with the most common stage-time offsets (the plain
+/// steps between crossings).
+fn most_common_interval(times: &[Vec<f64>], schedule: &Schedule, tol: f64) -> usize {
+    let mut count: std::collections::HashMap<Vec<i64>, (usize, usize)> = Default::default();
+    for (n, ts) in times.iter().enumerate() {
+        let t0 = schedule.grid.time(n);
+        let key = ts.iter().map(|t| ((t - t0) / tol).round() as i64).collect();
+        count.entry(key).or_insert((0, n)).0 += 1;
+    }
+    count
+        .into_values()
+        .max_by_key(|&(c, n)| (c, std::cmp::Reverse(n)))
+        .map_or(0, |(_, n)| n)
+}
+
 /// One tabulated item: an interval's stage-time offsets and map, or an
 /// output time's rows.
 enum Tabulated {
@@ -788,22 +906,57 @@ pub(crate) fn tabulate<S: Tabulable>(
         *local = Pool::default();
         p
     };
-    let step_map = |w: &mut Worker<S>, n: usize| {
+    let init = || Worker {
+        system: make(),
+        rk: Rk4::new(dofs, scratch_rows),
+        u: Vec::new(),
+        v: Vec::new(),
+        m: Vec::new(),
+        local: Pool::default(),
+    };
+    // Interval n's map, dense, in `basis` (the natural one without) into
+    // `w.m`; returns its columns.
+    let dense_map = |w: &mut Worker<S>, n: usize, basis: Option<&BlockBasis>| {
         let ts = &times[n];
         let n_cols = states + ts.len() * wheels;
         let units = 2 * per_block;
         let lanes = padded(units + ts.len() * wheels);
         w.system.units().reset(lanes, units, ts);
-        unit_states_into(dofs, per_block, lanes, &mut w.u, &mut w.v);
+        let v = basis.map(|b| &b.v);
+        unit_states_into(dofs, per_block, 1, v, lanes, &mut w.u, &mut w.v);
         for &sub in &schedule.intervals[n] {
             w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
         }
+        let used = units + ts.len() * wheels;
+        if let Some(b) = basis {
+            rows_to_basis(b, per_block, n_blocks, lanes, used, &mut w.u, &mut w.v);
+        }
         shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, &mut w.m);
+        if let Some(b) = basis {
+            drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, &mut w.m);
+        }
+        n_cols
+    };
+    let basis = match init().system.invariant_blocks() {
+        true => {
+            let mut w = init();
+            let n = most_common_interval(&times, schedule, tol);
+            let n_cols = dense_map(&mut w, n, None);
+            let at = |i, j| {
+                let r = coordinate_row(dofs, per_block, 0, i);
+                w.m[r * n_cols + coordinate_row(dofs, per_block, 0, j)]
+            };
+            BlockBasis::new(&DMatrix::from_fn(2 * per_block, 2 * per_block, at))
+        }
+        false => None,
+    };
+    let step_map = |w: &mut Worker<S>, n: usize| {
+        let n_cols = dense_map(w, n, basis.as_ref());
         let groups = components(&w.m, states, n_cols);
         let t0 = schedule.grid.time(n);
         let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
         (
-            ts.iter().map(|&t| t - t0).collect::<Vec<f64>>(),
+            times[n].iter().map(|&t| t - t0).collect::<Vec<f64>>(),
             intern(packed, &mut w.local),
         )
     };
@@ -811,7 +964,9 @@ pub(crate) fn tabulate<S: Tabulable>(
         let system = &mut w.system;
         let n_cols = states + wheels;
         let lanes = padded(n_cols);
-        let (u, v) = unit_states(dofs, lanes);
+        let (mut u, mut v) = (Vec::new(), Vec::new());
+        let b = basis.as_ref().map(|b| &b.v);
+        unit_states_into(dofs, per_block, n_blocks, b, lanes, &mut u, &mut v);
         let mut r = vec![0.0; wheels * lanes];
         for i in 0..wheels {
             r[i * lanes + states + i] = 1.0;
@@ -836,14 +991,6 @@ pub(crate) fn tabulate<S: Tabulable>(
         let rows = [(0..output_rows).collect()];
         let packed = Packed::new(&m, n_cols, &op_of, &rows, &out_block, &mut w.local);
         intern(packed, &mut w.local)
-    };
-    let init = || Worker {
-        system: make(),
-        rk: Rk4::new(dofs, scratch_rows),
-        u: Vec::new(),
-        v: Vec::new(),
-        m: Vec::new(),
-        local: Pool::default(),
     };
     let n_steps = schedule.intervals.len();
     let n_out = schedule.grid.len();
@@ -887,6 +1034,8 @@ pub(crate) fn tabulate<S: Tabulable>(
         .collect();
     StepMaps {
         dofs,
+        per_block,
+        v_inv: basis.map(|b| b.v_inv),
         states,
         wheels,
         max_inputs,
@@ -916,6 +1065,11 @@ impl StepMaps {
             + self.pool.bytes()
     }
 
+    /// Whether the state is held in a [`BlockBasis`].
+    pub fn in_block_basis(&self) -> bool {
+        self.v_inv.is_some()
+    }
+
     /// Output rows per output time.
     pub fn output_rows(&self) -> usize {
         self.output_rows
@@ -938,8 +1092,26 @@ impl StepMaps {
         let mut x = vec![0.0; rows * lanes];
         let mut y = vec![0.0; rows * lanes];
         let given = u.len() / lanes.max(1);
-        x[..given * lanes].copy_from_slice(u);
-        x[self.dofs * lanes..(self.dofs + given) * lanes].copy_from_slice(v);
+        match &self.v_inv {
+            None => {
+                x[..given * lanes].copy_from_slice(u);
+                x[self.dofs * lanes..(self.dofs + given) * lanes].copy_from_slice(v);
+            }
+            Some(v_inv) => {
+                let per = self.per_block;
+                let mut s = DVector::zeros(2 * per);
+                for l in 0..lanes {
+                    for d in 0..given {
+                        s[d] = u[d * lanes + l];
+                        s[per + d] = v[d * lanes + l];
+                    }
+                    let z = v_inv * &s;
+                    for (j, z) in z.iter().enumerate() {
+                        x[coordinate_row(self.dofs, per, 0, j) * lanes + l] = *z;
+                    }
+                }
+            }
+        }
         let mut out = vec![0.0; self.output_rows * lanes];
         let rho = input.rotations(&self.patterns);
         let mut phase = input.phase(self.step);
