@@ -27,9 +27,10 @@ const CLUSTER: f64 = 1e-6;
 
 /// The largest `‖V‖·‖V⁻¹‖ / dim` (Frobenius norms, whose product is at
 /// least `dim`) of an accepted basis: the step maps' rounding grows by
-/// about `‖V‖·‖V⁻¹‖` in the new basis. Seen: 12–220 on the paper's bridge
-/// with 1–10 modes per span and 1–10 spans, where the maps in the basis
-/// agree with the RK4 lane solve to 2e-12 of the peak.
+/// about `‖V‖·‖V⁻¹‖` in the new basis. Seen: 80–125 on the paper's case,
+/// 25–320 with 1–10 modes per span, 1–10 spans or half the speed, where
+/// the maps in the basis agree with the RK4 lane solve to 3e-12 of the
+/// peak.
 const MAX_CONDITION: f64 = 1e3;
 
 /// The largest `‖V⁻¹ A V − D‖ / ‖A‖` of an accepted basis, `D` the
