@@ -44,7 +44,9 @@ use crate::model::{Configuration, Excitation, Observable, System};
 /// six multiply–adds); with AVX2's 16 registers, six rows (24
 /// accumulators) spill and three (12) do not — measured on a Zen 1 EPYC,
 /// 3 rows instead of 6 took the paper case's exact stepping from 700 to
-/// 587 ms and perturbation order 2's from 6.18 to 4.82 s (BENCHMARKS.md).
+/// 587 ms and perturbation order 2's from 6.18 to 4.82 s (BENCHMARKS.md);
+/// with the block basis, 2 rows gave 718 ms / 4.81 s and 4 rows 617 ms /
+/// 4.42 s against 3 rows' 582 ms / 3.79 s.
 pub fn panel_rows() -> usize {
     if crate::simd::has_avx512() { 6 } else { 3 }
 }
@@ -684,7 +686,7 @@ const MAP_BUDGET: f64 = 256e6;
 /// block lower-triangular over the `K + 1` orders, about `(2n)²(K+1)(K+2)/2`
 /// plus the inputs, against about `20·n` per order and stage. Tabulating
 /// costs one RK4 solve of about `2n + wheels·stage times` lanes (the
-/// orders' blocks are shifted copies of order 0's, [`Tabulable::blocks`]),
+/// orders' blocks are shifted copies of order 0's),
 /// so the maps need enough frequencies to share it.
 pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: Method) -> bool {
     let n = sys.n_dofs();
