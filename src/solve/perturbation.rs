@@ -224,6 +224,8 @@ struct Series<'a, I> {
     avg: AveragedContact,
     order: usize,
     stages: I,
+    /// Whether its tabulated maps may use a block basis.
+    block_basis: bool,
 }
 
 impl<I> Series<'_, I> {
@@ -474,6 +476,7 @@ pub fn solve_perturbation(
         avg: AveragedContact::new(&cbar, &kbar),
         order,
         stages: HarmonicStages::new(sys, freqs_hz),
+        block_basis: false,
     };
     let mut cfg = sys.new_configuration();
     let mut block_scratch = vec![0.0; series.scratch_rows() * BLOCK];
@@ -571,7 +574,7 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
 
     /// Every order's homogeneous equations are the averaged system's.
     fn invariant_blocks(&self) -> bool {
-        true
+        self.system.block_basis
     }
 
     fn units(&mut self) -> &mut UnitStages {
@@ -624,6 +627,19 @@ pub fn perturbation_maps(
     order: usize,
     parallel: bool,
 ) -> StepMaps {
+    series_maps(sys, schedule, observables, order, parallel, true)
+}
+
+/// [`perturbation_maps`], in a block basis of the averaged system when
+/// `block_basis` and one is well conditioned, else in the natural basis.
+fn series_maps(
+    sys: &System,
+    schedule: &Schedule,
+    observables: &[Observable],
+    order: usize,
+    parallel: bool,
+    block_basis: bool,
+) -> StepMaps {
     let (cbar, kbar) = averaged_contact(sys, schedule.grid.end());
     let make = || {
         let series = Series {
@@ -631,6 +647,7 @@ pub fn perturbation_maps(
             avg: AveragedContact::new(&cbar, &kbar),
             order,
             stages: UnitStages::new(sys, schedule.grid.step),
+            block_basis,
         };
         let scratch = vec![0.0; series.scratch_rows() * BLOCK];
         UnitSystem {
@@ -672,10 +689,10 @@ mod tests {
     use crate::model::{Observable, Quantity};
     use crate::solve::schedule::TimeGrid;
 
-    /// Over the first crossings, the tabulated maps (in the block basis)
-    /// give the lane solve's sums and term sizes to rounding: on the
-    /// paper's case, and with 10 modes per span (a larger, worse
-    /// conditioned basis).
+    /// Over the first crossings, the tabulated maps give the lane solve's
+    /// sums and term sizes to rounding: in the block basis on the paper's
+    /// case and with 10 modes per span (a larger, worse conditioned basis),
+    /// and in the natural basis a refused one falls back to.
     #[test]
     fn maps_reproduce_the_rk4_series() {
         use crate::model::bridge::Bridge;
@@ -688,12 +705,16 @@ mod tests {
             paper.speed,
             9.8,
         );
-        for (case, sys) in [("paper", paper), ("10 modes", ten_modes)] {
-            series_matches_lanes(case, &sys);
+        for (case, sys, basis) in [
+            ("paper", &paper, true),
+            ("10 modes", &ten_modes, true),
+            ("paper, natural basis", &paper, false),
+        ] {
+            series_matches_lanes(case, sys, basis);
         }
     }
 
-    fn series_matches_lanes(case: &str, sys: &System) {
+    fn series_matches_lanes(case: &str, sys: &System, basis: bool) {
         let grid = TimeGrid::new(0.35, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
         let obs = vec![
@@ -706,8 +727,8 @@ mod tests {
         ];
         let freqs: Vec<f64> = (0..5).map(|j| 1.1 + 11.3 * j as f64).collect();
         let (lane, lane_figs) = solve_perturbation(sys, &sch, &freqs, &obs, 2);
-        let maps = perturbation_maps(sys, &sch, &obs, 2, true);
-        assert!(maps.in_block_basis(), "{case}: no block basis");
+        let maps = series_maps(sys, &sch, &obs, 2, true, basis);
+        assert_eq!(maps.in_block_basis(), basis, "{case}");
         let (tab, tab_figs) = solve_perturbation_with(&maps, sys, &freqs, &obs, 2, grid.len());
         // Per output: the peaks differ by orders of magnitude between outputs.
         for o in 0..obs.len() {

@@ -939,7 +939,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         n_cols
     };
-    let basis = match init().system.invariant_blocks() {
+    let basis = match init().system.invariant_blocks() && !times.is_empty() {
         true => {
             let mut w = init();
             let n = most_common_interval(&times, schedule, tol);
@@ -1101,6 +1101,7 @@ impl StepMaps {
             }
             Some(v_inv) => {
                 let per = self.per_block;
+                assert!(given <= per, "the initial state is block 0's");
                 let mut s = DVector::zeros(2 * per);
                 for l in 0..lanes {
                     for d in 0..given {
