@@ -14,7 +14,9 @@ use super::lti::vehicle_on_rigid_track;
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
-use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate};
+use super::step_map::{
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
+};
 use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
 
@@ -469,21 +471,21 @@ impl<'a> Tabulable for UnitSystem<'a, ExactFrf<'a, UnitStages>> {
     ) {
         let sys = self.system.sys;
         sys.configure(t, side, &mut self.cfg);
-        let mut a = vec![0.0; sys.n_dofs() * lanes];
-        let mut forces = vec![0.0; sys.n_wheels() * lanes];
+        let a = zeroed(&mut self.a, sys.n_dofs() * lanes);
+        let forces = zeroed(&mut self.forces, sys.n_wheels() * lanes);
         sys.accelerations(
             &self.cfg,
             u,
             v,
             exc,
             lanes,
-            &mut a,
-            Some(&mut forces),
+            a,
+            Some(&mut *forces),
             &mut self.scratch,
         );
         for (o, obs) in self.observables.iter().enumerate() {
             let row = &mut out[o * lanes..(o + 1) * lanes];
-            obs.evaluate(sys, u, v, &a, &forces, lanes, false, row);
+            obs.evaluate(sys, u, v, a, forces, lanes, false, row);
         }
     }
 }
@@ -497,14 +499,12 @@ pub fn exact_maps(
     observables: &[Observable],
     parallel: bool,
 ) -> StepMaps {
-    let make = || UnitSystem {
-        system: ExactFrf {
+    let make = || {
+        let system = ExactFrf {
             sys,
             stages: UnitStages::new(sys, schedule.grid.step),
-        },
-        observables,
-        cfg: sys.new_configuration(),
-        scratch: Vec::new(),
+        };
+        UnitSystem::new(sys, system, observables, Vec::new())
     };
     tabulate(sys, schedule, make, parallel)
 }

@@ -22,7 +22,9 @@ use super::frf::{FrfChunk, HarmonicStages, StageSource, initial_state};
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
-use super::step_map::{HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate};
+use super::step_map::{
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
+};
 use crate::model::operator::RowSink;
 use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
 use crate::model::quadrature::GAUSS_8;
@@ -597,22 +599,11 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
     ) {
         let s = &self.system;
         let orders = s.order + 1;
-        let mut a = vec![0.0; orders * s.sys.n_dofs() * lanes];
-        let mut forces = vec![0.0; orders * s.sys.n_wheels() * lanes];
+        let a = zeroed(&mut self.a, orders * s.sys.n_dofs() * lanes);
+        let forces = zeroed(&mut self.forces, orders * s.sys.n_wheels() * lanes);
         let scratch = &mut self.scratch[..];
-        s.eval(
-            &mut self.cfg,
-            t,
-            side,
-            exc,
-            lanes,
-            u,
-            v,
-            &mut a,
-            &mut forces,
-            scratch,
-        );
-        s.terms(self.observables, lanes, u, v, &a, &forces, out);
+        s.eval(&mut self.cfg, t, side, exc, lanes, u, v, a, forces, scratch);
+        s.terms(self.observables, lanes, u, v, a, forces, out);
     }
 }
 
@@ -650,12 +641,7 @@ fn series_maps(
             block_basis,
         };
         let scratch = vec![0.0; series.scratch_rows() * BLOCK];
-        UnitSystem {
-            system: series,
-            observables,
-            cfg: sys.new_configuration(),
-            scratch,
-        }
+        UnitSystem::new(sys, series, observables, scratch)
     };
     tabulate(sys, schedule, make, parallel)
 }
@@ -695,16 +681,10 @@ mod tests {
     /// and in the natural basis a refused one falls back to.
     #[test]
     fn maps_reproduce_the_rk4_series() {
-        use crate::model::bridge::Bridge;
+        use crate::model::testing::paper_system_on;
         use crate::model::vehicle::{FourAxleParams, Vehicle};
         let paper = paper_system();
-        let ten_modes = System::new(
-            Vehicle::four_axle(&FourAxleParams::paper()),
-            Bridge::simply_supported(&[(30.0, 2.459e11, 3.14e4, 0.01); 3], 10),
-            paper.contacts[0],
-            paper.speed,
-            9.8,
-        );
+        let ten_modes = paper_system_on(Vehicle::four_axle(&FourAxleParams::paper()), 10);
         for (case, sys, basis) in [
             ("paper", &paper, true),
             ("10 modes", &ten_modes, true),

@@ -380,6 +380,30 @@ pub(crate) struct UnitSystem<'a, X> {
     pub observables: &'a [Observable],
     pub cfg: Configuration,
     pub scratch: Vec<f64>,
+    /// Accelerations and contact forces of the output lanes, kept between
+    /// output times.
+    pub a: Vec<f64>,
+    pub forces: Vec<f64>,
+}
+
+impl<'a, X> UnitSystem<'a, X> {
+    pub fn new(sys: &System, system: X, observables: &'a [Observable], scratch: Vec<f64>) -> Self {
+        UnitSystem {
+            system,
+            observables,
+            cfg: sys.new_configuration(),
+            scratch,
+            a: Vec::new(),
+            forces: Vec::new(),
+        }
+    }
+}
+
+/// `buf` as `len` zeros, reusing its allocation.
+pub(crate) fn zeroed(buf: &mut Vec<f64>, len: usize) -> &mut [f64] {
+    buf.clear();
+    buf.resize(len, 0.0);
+    buf
 }
 
 /// Unit track inputs: at each stage time, `r_i = 1` on the lane of wheel
@@ -509,13 +533,10 @@ fn unit_states_into(
         x.clear();
         x.resize(dofs * lanes, 0.0);
     }
-    let half = blocks * per;
     for k in 0..blocks {
         for j in 0..2 * per {
-            let lane = match j < per {
-                true => k * per + j,
-                false => half + k * per + j - per,
-            };
+            // The lanes are laid out as the rows of a state of `blocks` blocks.
+            let lane = coordinate_row(blocks * per, per, k, j);
             for i in 0..2 * per {
                 let value = match basis {
                     Some(b) => b[(i, j)],
@@ -792,25 +813,36 @@ fn drop_between_clusters(
     }
 }
 
-/// The first interval with the most common stage-time offsets (the plain
-/// steps between crossings).
-fn most_common_interval(times: &[Vec<f64>], schedule: &Schedule, tol: f64) -> usize {
-    let mut count: std::collections::HashMap<Vec<i64>, (usize, usize)> = Default::default();
-    for (n, ts) in times.iter().enumerate() {
-        let t0 = schedule.grid.time(n);
-        let key = ts.iter().map(|t| ((t - t0) / tol).round() as i64).collect();
-        count.entry(key).or_insert((0, n)).0 += 1;
-    }
-    count
-        .into_values()
-        .max_by_key(|&(c, n)| (c, std::cmp::Reverse(n)))
-        .map_or(0, |(_, n)| n)
+/// The distinct stage-time offsets `τ_j − t_n` of the intervals (equal
+/// within `tol`), and each interval's index into them.
+fn offset_patterns(
+    times: &[Vec<f64>],
+    schedule: &Schedule,
+    tol: f64,
+) -> (Vec<Vec<f64>>, Vec<usize>) {
+    let mut patterns: Vec<Vec<f64>> = Vec::new();
+    let pattern_of = times
+        .iter()
+        .enumerate()
+        .map(|(n, ts)| {
+            let t0 = schedule.grid.time(n);
+            let offsets: Vec<f64> = ts.iter().map(|&t| t - t0).collect();
+            let same = |p: &Vec<f64>| {
+                p.len() == offsets.len()
+                    && p.iter().zip(&offsets).all(|(a, b)| (a - b).abs() <= tol)
+            };
+            patterns.iter().position(same).unwrap_or_else(|| {
+                patterns.push(offsets);
+                patterns.len() - 1
+            })
+        })
+        .collect();
+    (patterns, pattern_of)
 }
 
-/// One tabulated item: an interval's stage-time offsets and map, or an
-/// output time's rows.
+/// One tabulated item: an interval's map or an output time's rows.
 enum Tabulated {
-    Step((Vec<f64>, Packed)),
+    Step(Packed),
     Output(Packed),
 }
 
@@ -871,6 +903,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     let probe = make();
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
     let n_blocks = probe.blocks();
+    let invariant = probe.invariant_blocks();
     let mut probe = probe;
     let scratch_rows = probe.staged().scratch_rows();
     drop(probe);
@@ -884,6 +917,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         .map(|iv| stage_times(iv, tol))
         .collect();
     let max_inputs = times.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
+    let (patterns, pattern_of) = offset_patterns(&times, schedule, tol);
 
     let identity: Vec<u32> = (0..(states + max_inputs) as u32).collect();
     // Tile blocks of the columns: state c's order, the inputs after all.
@@ -939,10 +973,18 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         n_cols
     };
-    let basis = match init().system.invariant_blocks() && !times.is_empty() {
+    let basis = match invariant && !times.is_empty() {
         true => {
             let mut w = init();
-            let n = most_common_interval(&times, schedule, tol);
+            // The first interval of the most common substeps (the plain
+            // steps between crossings).
+            let mut count = vec![0usize; patterns.len()];
+            pattern_of.iter().for_each(|&p| count[p] += 1);
+            let common = (0..patterns.len()).max_by_key(|&p| (count[p], std::cmp::Reverse(p)));
+            let n = pattern_of
+                .iter()
+                .position(|&p| Some(p) == common)
+                .unwrap_or(0);
             let n_cols = dense_map(&mut w, n, None);
             let at = |i, j| {
                 let r = coordinate_row(dofs, per_block, 0, i);
@@ -955,43 +997,45 @@ pub(crate) fn tabulate<S: Tabulable>(
     let step_map = |w: &mut Worker<S>, n: usize| {
         let n_cols = dense_map(w, n, basis.as_ref());
         let groups = components(&w.m, states, n_cols);
-        let t0 = schedule.grid.time(n);
         let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
-        (
-            times[n].iter().map(|&t| t - t0).collect::<Vec<f64>>(),
-            intern(packed, &mut w.local),
-        )
+        intern(packed, &mut w.local)
     };
+    // The output maps' unit lanes (every block's basis states, then one
+    // unit track input per wheel) are the same at every output time.
+    let out_cols = states + wheels;
+    let out_lanes = padded(out_cols);
+    let (mut out_u, mut out_v) = (Vec::new(), Vec::new());
+    let b = basis.as_ref().map(|b| &b.v);
+    unit_states_into(
+        dofs, per_block, n_blocks, b, out_lanes, &mut out_u, &mut out_v,
+    );
+    let mut out_r = vec![0.0; wheels * out_lanes];
+    for i in 0..wheels {
+        out_r[i * out_lanes + states + i] = 1.0;
+    }
+    let out_zero = vec![0.0; wheels * out_lanes];
+    let op_of: Vec<u32> = (0..states as u32)
+        .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
+        .collect();
+    let out_groups: [Vec<usize>; 1] = [(0..output_rows).collect()];
     let output_map = |w: &mut Worker<S>, n: usize| {
-        let system = &mut w.system;
-        let n_cols = states + wheels;
-        let lanes = padded(n_cols);
-        let (mut u, mut v) = (Vec::new(), Vec::new());
-        let b = basis.as_ref().map(|b| &b.v);
-        unit_states_into(dofs, per_block, n_blocks, b, lanes, &mut u, &mut v);
-        let mut r = vec![0.0; wheels * lanes];
-        for i in 0..wheels {
-            r[i * lanes + states + i] = 1.0;
-        }
-        let zero = vec![0.0; wheels * lanes];
+        let (n_cols, lanes) = (out_cols, out_lanes);
         let exc = Excitation {
-            r: Some(&r),
-            r_dot: Some(&zero),
+            r: Some(&out_r),
+            r_dot: Some(&out_zero),
             stride: lanes,
             static_loads: false,
         };
         let mut out = vec![0.0; output_rows * lanes];
         let t = schedule.grid.time(n);
-        system.outputs(t, schedule.output_side(n), &u, &v, exc, lanes, &mut out);
+        let (u, v) = (&out_u, &out_v);
+        w.system
+            .outputs(t, schedule.output_side(n), u, v, exc, lanes, &mut out);
         let mut m = vec![0.0; output_rows * n_cols];
         for o in 0..output_rows {
             m[o * n_cols..(o + 1) * n_cols].copy_from_slice(&out[o * lanes..][..n_cols]);
         }
-        let op_of: Vec<u32> = (0..states as u32)
-            .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
-            .collect();
-        let rows = [(0..output_rows).collect()];
-        let packed = Packed::new(&m, n_cols, &op_of, &rows, &out_block, &mut w.local);
+        let packed = Packed::new(&m, n_cols, &op_of, &out_groups, &out_block, &mut w.local);
         intern(packed, &mut w.local)
     };
     let n_steps = schedule.intervals.len();
@@ -1001,7 +1045,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     } else {
         1
     };
-    let (raw_steps, outputs) = spread(threads, n_steps + n_out, init, |w, i| {
+    let (maps, outputs) = spread(threads, n_steps + n_out, init, |w, i| {
         if i < n_steps {
             Tabulated::Step(step_map(w, i))
         } else {
@@ -1016,23 +1060,10 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         (st, ou)
     });
-    let mut patterns: Vec<Vec<f64>> = Vec::new();
-    let steps = raw_steps
+    let steps = maps
         .into_iter()
-        .map(|(offsets, map)| {
-            let same = |p: &Vec<f64>| {
-                p.len() == offsets.len()
-                    && p.iter().zip(&offsets).all(|(a, b)| (a - b).abs() <= tol)
-            };
-            let pattern = match patterns.iter().position(same) {
-                Some(i) => i,
-                None => {
-                    patterns.push(offsets);
-                    patterns.len() - 1
-                }
-            };
-            StepMap { pattern, map }
-        })
+        .zip(&pattern_of)
+        .map(|(map, &pattern)| StepMap { pattern, map })
         .collect();
     StepMaps {
         dofs,
