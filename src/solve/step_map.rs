@@ -16,6 +16,13 @@
 //! instead of the sparse operator's load-bound one, and gives RK4's result
 //! to rounding (the map is the RK4 step, evaluated in another order).
 //!
+//! A map may cover several output intervals as well as one: a stride of
+//! [`STRIDE`] intervals costs the same dense product per lane as a single
+//! interval, and only the outputs are needed at the output times inside
+//! it. Those come from the state at the stride's start and the stride's
+//! inputs, through the output rows composed with the map to that time
+//! (`C_{n+k} [Φ | Γ]_{n→n+k}`): a few rows instead of a whole state.
+//!
 //! Only the wheel–rail contact carries the track into the equations, as
 //! `k_c r_i + c_c ṙ_i = k_c (1 + jω c_c/k_c) r_i` for a track wave, so one
 //! input per wheel and stage time suffices: the response to `r_i = 1`,
@@ -292,19 +299,33 @@ impl Packed {
     }
 }
 
-/// One output interval's map.
+/// The map of one stride of [`STRIDE`] output intervals (fewer at the
+/// end), and the output rows at the output times inside it.
 #[derive(Debug, Clone, PartialEq)]
 struct StepMap {
-    /// Index of the interval's stage-time offsets in [`StepMaps::patterns`].
+    /// Index of the stride's stage-time offsets in [`StepMaps::patterns`].
     pattern: usize,
+    /// Output intervals it covers.
+    intervals: usize,
     map: Packed,
+    /// Per output time inside the stride, its output rows from the state
+    /// at the stride's start and the stride's inputs.
+    inner: Vec<Packed>,
 }
 
-/// The tabulated maps of one case: per output interval the state map, per
-/// output time the output rows.
+/// Output intervals per tabulated map. A map over several intervals costs
+/// the same per lane as one (a dense product over the coupled states),
+/// and the output times inside it are read from the state at its start
+/// and its inputs, a few rows each; see BENCHMARKS.md for the measured
+/// choice.
+const STRIDE: usize = 4;
+
+/// The tabulated maps of one case: per stride of output intervals the state
+/// map and the rows of the output times inside it, and the output rows at
+/// the strides' ends.
 ///
 /// Operand rows of the lane buffers: the states `0 .. states` (`u` rows,
-/// then `v` rows, of the possibly stacked system), then the interval's
+/// then `v` rows, of the possibly stacked system), then the stride's
 /// inputs (`states + j·wheels + i`: wheel `i` at stage time `j`), then the
 /// inputs at the output time (`states + max_inputs + i`).
 #[derive(Debug, Clone, PartialEq)]
@@ -319,9 +340,11 @@ pub struct StepMaps {
     wheels: usize,
     max_inputs: usize,
     output_rows: usize,
-    /// Distinct stage-time offsets `τ_j − t_n` of the intervals.
+    /// Distinct stage-time offsets `τ_j − t_n` of the strides (`t_n` the
+    /// stride's start).
     patterns: Vec<Vec<f64>>,
     steps: Vec<StepMap>,
+    /// The output rows at each stride's start, then at the last time.
     outputs: Vec<Packed>,
     /// The tiles of every map.
     pool: Pool,
@@ -595,6 +618,8 @@ struct Worker<S> {
     u: Vec<f64>,
     v: Vec<f64>,
     m: Vec<f64>,
+    /// The dense maps to the state at a stride's inner output times.
+    inner: Vec<Vec<f64>>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
 }
@@ -813,19 +838,15 @@ fn drop_between_clusters(
     }
 }
 
-/// The distinct stage-time offsets `τ_j − t_n` of the intervals (equal
-/// within `tol`), and each interval's index into them.
-fn offset_patterns(
-    times: &[Vec<f64>],
-    schedule: &Schedule,
-    tol: f64,
-) -> (Vec<Vec<f64>>, Vec<usize>) {
+/// The distinct stage-time offsets `τ_j − t_0` of the strides' stage times
+/// `times` from their starts `starts` (equal within `tol`), and each
+/// stride's index into them.
+fn offset_patterns(times: &[Vec<f64>], starts: &[f64], tol: f64) -> (Vec<Vec<f64>>, Vec<usize>) {
     let mut patterns: Vec<Vec<f64>> = Vec::new();
     let pattern_of = times
         .iter()
-        .enumerate()
-        .map(|(n, ts)| {
-            let t0 = schedule.grid.time(n);
+        .zip(starts)
+        .map(|(ts, &t0)| {
             let offsets: Vec<f64> = ts.iter().map(|&t| t - t0).collect();
             let same = |p: &Vec<f64>| {
                 p.len() == offsets.len()
@@ -842,7 +863,7 @@ fn offset_patterns(
 
 /// One tabulated item: an interval's map or an output time's rows.
 enum Tabulated {
-    Step(Packed),
+    Step(StepMap),
     Output(Packed),
 }
 
@@ -911,13 +932,24 @@ pub(crate) fn tabulate<S: Tabulable>(
     let wheels = sys.n_wheels();
     let step = schedule.grid.step;
     let tol = TIME_TOL * step;
-    let times: Vec<Vec<f64>> = schedule
-        .intervals
+    let n_steps = schedule.intervals.len();
+    let strides: Vec<std::ops::Range<usize>> = (0..n_steps)
+        .step_by(STRIDE)
+        .map(|n| n..(n + STRIDE).min(n_steps))
+        .collect();
+    let times: Vec<Vec<f64>> = strides
         .iter()
-        .map(|iv| stage_times(iv, tol))
+        .map(|r| {
+            let substeps: Vec<Substep> = schedule.intervals[r.clone()].concat();
+            stage_times(&substeps, tol)
+        })
+        .collect();
+    let starts: Vec<f64> = strides
+        .iter()
+        .map(|r| schedule.grid.time(r.start))
         .collect();
     let max_inputs = times.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
-    let (patterns, pattern_of) = offset_patterns(&times, schedule, tol);
+    let (patterns, pattern_of) = offset_patterns(&times, &starts, tol);
 
     let identity: Vec<u32> = (0..(states + max_inputs) as u32).collect();
     // Tile blocks of the columns: state c's order, the inputs after all.
@@ -948,44 +980,70 @@ pub(crate) fn tabulate<S: Tabulable>(
         u: Vec::new(),
         v: Vec::new(),
         m: Vec::new(),
+        inner: Vec::new(),
         local: Pool::default(),
     };
-    // Interval n's map, dense, in `basis` (the natural one without) into
-    // `w.m`; returns its columns.
-    let dense_map = |w: &mut Worker<S>, n: usize, basis: Option<&BlockBasis>| {
-        let ts = &times[n];
+    // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
+    // (the natural one without) into `w.m`, and with `inner`, the maps to
+    // the state at each output time inside them into `w.inner`; returns
+    // their columns.
+    let dense_map = |w: &mut Worker<S>,
+                     ivs: std::ops::Range<usize>,
+                     ts: &[f64],
+                     basis: Option<&BlockBasis>,
+                     inner: bool| {
         let n_cols = states + ts.len() * wheels;
         let units = 2 * per_block;
         let lanes = padded(units + ts.len() * wheels);
+        let used = units + ts.len() * wheels;
         w.system.units().reset(lanes, units, ts);
         let v = basis.map(|b| &b.v);
         unit_states_into(dofs, per_block, 1, v, lanes, &mut w.u, &mut w.v);
-        for &sub in &schedule.intervals[n] {
-            w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
+        let finish = |u: &mut [f64], v: &mut [f64], m: &mut Vec<f64>| {
+            if let Some(b) = basis {
+                rows_to_basis(b, per_block, n_blocks, lanes, used, u, v);
+            }
+            shifted_map(u, v, dofs, per_block, lanes, n_cols, m);
+            if let Some(b) = basis {
+                drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, m);
+            }
+        };
+        w.inner.clear();
+        for (k, n) in ivs.enumerate() {
+            if k > 0 && inner {
+                let (mut u, mut v, mut m) = (w.u.clone(), w.v.clone(), Vec::new());
+                finish(&mut u, &mut v, &mut m);
+                w.inner.push(m);
+            }
+            for &sub in &schedule.intervals[n] {
+                w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
+            }
         }
-        let used = units + ts.len() * wheels;
-        if let Some(b) = basis {
-            rows_to_basis(b, per_block, n_blocks, lanes, used, &mut w.u, &mut w.v);
-        }
-        shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, &mut w.m);
-        if let Some(b) = basis {
-            drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, &mut w.m);
-        }
+        finish(&mut w.u, &mut w.v, &mut w.m);
         n_cols
     };
-    let basis = match invariant && !times.is_empty() {
+    let basis = match invariant && n_steps > 0 {
         true => {
             let mut w = init();
             // The first interval of the most common substeps (the plain
             // steps between crossings).
-            let mut count = vec![0usize; patterns.len()];
-            pattern_of.iter().for_each(|&p| count[p] += 1);
-            let common = (0..patterns.len()).max_by_key(|&p| (count[p], std::cmp::Reverse(p)));
-            let n = pattern_of
+            let single: Vec<Vec<f64>> = schedule
+                .intervals
+                .iter()
+                .map(|iv| stage_times(iv, tol))
+                .collect();
+            let single_starts: Vec<f64> = (0..n_steps).map(|n| schedule.grid.time(n)).collect();
+            let (single_patterns, single_of) = offset_patterns(&single, &single_starts, tol);
+            let mut count = vec![0usize; single_patterns.len()];
+            single_of.iter().for_each(|&p| count[p] += 1);
+            let common =
+                (0..single_patterns.len()).max_by_key(|&p| (count[p], std::cmp::Reverse(p)));
+            let n = single_of
                 .iter()
                 .position(|&p| Some(p) == common)
                 .unwrap_or(0);
-            let n_cols = dense_map(&mut w, n, None);
+            let ts = stage_times(&schedule.intervals[n], tol);
+            let n_cols = dense_map(&mut w, n..n + 1, &ts, None, false);
             let at = |i, j| {
                 let r = coordinate_row(dofs, per_block, 0, i);
                 w.m[r * n_cols + coordinate_row(dofs, per_block, 0, j)]
@@ -993,12 +1051,6 @@ pub(crate) fn tabulate<S: Tabulable>(
             BlockBasis::new(&DMatrix::from_fn(2 * per_block, 2 * per_block, at))
         }
         false => None,
-    };
-    let step_map = |w: &mut Worker<S>, n: usize| {
-        let n_cols = dense_map(w, n, basis.as_ref());
-        let groups = components(&w.m, states, n_cols);
-        let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
-        intern(packed, &mut w.local)
     };
     // The output maps' unit lanes (every block's basis states, then one
     // unit track input per wheel) are the same at every output time.
@@ -1018,7 +1070,9 @@ pub(crate) fn tabulate<S: Tabulable>(
         .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
         .collect();
     let out_groups: [Vec<usize>; 1] = [(0..output_rows).collect()];
-    let output_map = |w: &mut Worker<S>, n: usize| {
+    // Output time n's rows, dense: the state's columns, then the track
+    // input at t_n of each wheel.
+    let output_dense = |w: &mut Worker<S>, n: usize| {
         let (n_cols, lanes) = (out_cols, out_lanes);
         let exc = Excitation {
             r: Some(&out_r),
@@ -1035,21 +1089,73 @@ pub(crate) fn tabulate<S: Tabulable>(
         for o in 0..output_rows {
             m[o * n_cols..(o + 1) * n_cols].copy_from_slice(&out[o * lanes..][..n_cols]);
         }
-        let packed = Packed::new(&m, n_cols, &op_of, &out_groups, &out_block, &mut w.local);
+        m
+    };
+    let stride_map = |w: &mut Worker<S>, i: usize| {
+        let (ivs, ts) = (strides[i].clone(), &times[i]);
+        let n_cols = dense_map(w, ivs.clone(), ts, basis.as_ref(), true);
+        let groups = components(&w.m, states, n_cols);
+        let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
+        let map = intern(packed, &mut w.local);
+        // Output time n inside the stride, from the state at its start and
+        // the stride's inputs: its rows times the map to the state at t_n,
+        // and its track input the stride's input at t_n.
+        let inner = std::mem::take(&mut w.inner);
+        let inner = (ivs.start + 1..ivs.end)
+            .zip(inner)
+            .map(|(n, to_n)| {
+                let o = output_dense(w, n);
+                let on_state = DMatrix::from_fn(output_rows, states, |r, c| o[r * out_cols + c]);
+                let to_n = DMatrix::from_row_slice(states, n_cols, &to_n);
+                let composed = on_state * to_n;
+                let t = schedule.grid.time(n);
+                let j = ts
+                    .iter()
+                    .position(|&s| (s - t).abs() <= tol)
+                    .expect("an inner output time is a stage time of its stride");
+                let mut m = vec![0.0; output_rows * n_cols];
+                for r in 0..output_rows {
+                    let row = &mut m[r * n_cols..(r + 1) * n_cols];
+                    row.iter_mut()
+                        .enumerate()
+                        .for_each(|(c, x)| *x = composed[(r, c)]);
+                    for k in 0..wheels {
+                        row[states + j * wheels + k] += o[r * out_cols + states + k];
+                    }
+                }
+                let packed = Packed::new(&m, n_cols, &identity, &out_groups, &block, &mut w.local);
+                intern(packed, &mut w.local)
+            })
+            .collect();
+        StepMap {
+            pattern: pattern_of[i],
+            intervals: strides[i].len(),
+            map,
+            inner,
+        }
+    };
+    let output_map = |w: &mut Worker<S>, n: usize| {
+        let m = output_dense(w, n);
+        let packed = Packed::new(&m, out_cols, &op_of, &out_groups, &out_block, &mut w.local);
         intern(packed, &mut w.local)
     };
-    let n_steps = schedule.intervals.len();
-    let n_out = schedule.grid.len();
+    let n_strides = strides.len();
     let threads = if parallel {
         rayon::current_num_threads()
     } else {
         1
     };
-    let (maps, outputs) = spread(threads, n_steps + n_out, init, |w, i| {
-        if i < n_steps {
-            Tabulated::Step(step_map(w, i))
+    // The output times at the strides' starts and the last.
+    let outer: Vec<usize> = strides
+        .iter()
+        .map(|r| r.start)
+        .chain(std::iter::once(n_steps))
+        .collect();
+    let (steps, outputs) = spread(threads, n_strides + outer.len(), init, |w, i| {
+        if i < n_strides {
+            Tabulated::Step(stride_map(w, i))
         } else {
-            Tabulated::Output(output_map(w, i - n_steps))
+            Tabulated::Output(output_map(w, outer[i - n_strides]))
         }
     })
     .into_iter()
@@ -1060,11 +1166,6 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         (st, ou)
     });
-    let steps = maps
-        .into_iter()
-        .zip(&pattern_of)
-        .map(|(map, &pattern)| StepMap { pattern, map })
-        .collect();
     StepMaps {
         dofs,
         per_block,
@@ -1087,13 +1188,21 @@ pub(crate) fn tabulate<S: Tabulable>(
 impl StepMaps {
     /// Multiply–adds per lane of the whole solve (steps and outputs).
     pub fn work(&self) -> usize {
-        self.steps.iter().map(|s| s.map.work).sum::<usize>()
+        let inner = |s: &StepMap| s.inner.iter().map(|o| o.work).sum::<usize>();
+        self.steps
+            .iter()
+            .map(|s| s.map.work + inner(s))
+            .sum::<usize>()
             + self.outputs.iter().map(|o| o.work).sum::<usize>()
     }
 
     /// Memory the maps hold (bytes).
     pub fn bytes(&self) -> usize {
-        self.steps.iter().map(|s| s.map.bytes()).sum::<usize>()
+        let inner = |s: &StepMap| s.inner.iter().map(Packed::bytes).sum::<usize>();
+        self.steps
+            .iter()
+            .map(|s| s.map.bytes() + inner(s))
+            .sum::<usize>()
             + self.outputs.iter().map(Packed::bytes).sum::<usize>()
             + self.pool.bytes()
     }
@@ -1153,25 +1262,34 @@ impl StepMaps {
         crate::simd::widest(
             #[inline(always)]
             || {
-                for n in 0..=self.steps.len() {
+                let mut n = 0;
+                for (i, out_map) in self.outputs.iter().enumerate() {
                     input.write(phase.z(), None, &mut x[out_inputs * lanes..], lanes);
-                    per_block!(lanes, |first, W| self.outputs[n]
+                    per_block!(lanes, |first, W| out_map
                         .apply::<W>(&self.pool, &x, &mut out, lanes, first));
                     observe(n, &out);
-                    let Some(s) = self.steps.get(n) else { break };
+                    let Some(s) = self.steps.get(i) else { break };
                     input.write(
                         phase.z(),
                         Some(&rho[s.pattern]),
                         &mut x[self.states * lanes..],
                         lanes,
                     );
+                    for (k, inner) in s.inner.iter().enumerate() {
+                        per_block!(lanes, |first, W| inner
+                            .apply::<W>(&self.pool, &x, &mut out, lanes, first));
+                        observe(n + k + 1, &out);
+                    }
                     per_block!(lanes, |first, W| s
                         .map
                         .apply::<W>(&self.pool, &x, &mut y, lanes, first));
                     // The inputs are rewritten before every use, so only the
                     // state rows need to move to the next step's buffer.
                     std::mem::swap(&mut x, &mut y);
-                    phase.advance();
+                    for _ in 0..s.intervals {
+                        phase.advance();
+                    }
+                    n += s.intervals;
                 }
             },
         );
@@ -1335,12 +1453,16 @@ mod tests {
 
     /// Over the first span's crossings (wheels entering spans 1 and 2, off
     /// the bridge in front), the tabulated maps give the RK4 lane solve's
-    /// amplitudes to rounding, with a block remainder of lanes.
+    /// amplitudes to rounding at every output time, with a block remainder
+    /// of lanes, crossings inside strides and a last stride cut short.
     #[test]
     fn maps_reproduce_the_rk4_solve() {
         let sys = paper_system();
-        let grid = TimeGrid::new(0.6, 0.001);
+        let grid = TimeGrid::new(0.602, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        assert_ne!(grid.steps % STRIDE, 0, "a short last stride");
+        let inside = (0..grid.steps).filter(|n| n % STRIDE != 0 && sch.intervals[*n].len() > 2);
+        assert!(inside.count() >= 2, "crossings inside strides");
         let obs = outputs(&sys);
         let freqs: Vec<f64> = (0..9).map(|j| 0.7 + 7.3 * j as f64).collect();
         let rk4 = solve_exact(&sys, &sch, &freqs, &obs);
