@@ -471,7 +471,13 @@ fn scale_vehicles(b: Bencher, vehicles: u32) {
     let r = train_case(vehicles);
     eprintln!(
         "{vehicles} vehicle(s): tabulated maps {}",
-        vbi_study::solve::tabulation_pays(&r.system, &r.schedule, r.freqs.len(), Method::Exact)
+        vbi_study::solve::tabulation_pays(
+            &r.system,
+            &r.schedule,
+            r.freqs.len(),
+            r.observables().len(),
+            Method::Exact
+        )
     );
     b.bench(|| sd(&r, Method::Exact));
 }
@@ -482,6 +488,26 @@ fn scale_vehicles(b: Bencher, vehicles: u32) {
 fn scale_vehicles_lanes(b: Bencher, vehicles: u32) {
     let r = train_case(vehicles);
     b.bench(|| sd_lanes(&r, Method::Exact));
+}
+
+/// `scale_vehicles` through tabulated maps whatever `tabulation_pays`
+/// says (tabulation included): the other side of the calibration.
+#[divan::bench(args = [1, 2, 4, 8], sample_count = 3)]
+fn scale_vehicles_maps(b: Bencher, vehicles: u32) {
+    use rayon::prelude::*;
+    let r = train_case(vehicles);
+    let obs = r.observables();
+    b.bench(|| {
+        let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, true);
+        r.freqs
+            .chunks(vbi_study::plan::FRF_CHUNK)
+            .into_par_iter()
+            .map(|c| {
+                let f = &r.freqs.hz[c];
+                vbi_study::solve::solve_exact_with(&maps, &r.system, &r.schedule, f, &obs).re[77]
+            })
+            .sum::<f64>()
+    });
 }
 
 /// The paper train with `vehicles` coaches, 250 frequencies, 1 s.

@@ -1,6 +1,7 @@
 //! The reduction of a case: job results → μ(t), σ(t), bounds, EPSD →
 //! `moments.parquet` and `epsd.parquet`.
 
+use rayon::prelude::*;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -67,12 +68,17 @@ pub fn reduce_case(
     let mut rate = [(); 3].map(|_| vec![0.0; n_out * times]);
     let mut epsd = vec![0.0; n_out * te.len() * nf];
     let mut figures = Vec::new();
-    for &ji in &cp.frf {
+    // Read (and hash-checked) on the pool, summed in job order: the same bits.
+    let blobs: Vec<Blob> = cp
+        .frf
+        .par_iter()
+        .map(|&ji| reader.load(&jobs[ji].key))
+        .collect::<Result<_>>()?;
+    for (&ji, blob) in cp.frf.iter().zip(blobs) {
         let job = &jobs[ji];
         let crate::plan::JobKind::Frf { range, .. } = &job.kind else {
             unreachable!("frf jobs are FRF chunks")
         };
-        let blob = reader.load(&job.key)?;
         for (v, s) in variance.iter_mut().zip(array(&blob, "variance", &job.key)?) {
             *v += s;
         }
@@ -208,10 +214,11 @@ pub fn reduce_case(
         ("epsd".to_string(), Column::Float64(epsd)),
     ]);
 
-    let files = vec![
-        write_table(study_dir, cp, "moments.parquet", moments, staging)?,
-        write_table(study_dir, cp, "epsd.parquet", epsd_table, staging)?,
-    ];
+    let (moments, epsd) = rayon::join(
+        || write_table(study_dir, cp, "moments.parquet", moments, staging),
+        || write_table(study_dir, cp, "epsd.parquet", epsd_table, staging),
+    );
+    let files = vec![moments?, epsd?];
     Ok(CaseOutcome {
         files,
         bounds: Bounds {

@@ -94,7 +94,7 @@ pub fn maps_for(
     freqs: usize,
     parallel: bool,
 ) -> Option<StepMaps> {
-    if !tabulation_pays(sys, schedule, freqs, method) {
+    if !tabulation_pays(sys, schedule, freqs, observables.len(), method) {
         return None;
     }
     Some(match method {

@@ -608,9 +608,9 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
 }
 
 /// The step maps of the perturbation series of order `order` (see
-/// [`super::step_map`]): one block lower-triangular map per output
-/// interval over every order's state; with `parallel`, tabulated on
-/// several threads.
+/// [`super::step_map`]): one block lower-triangular map per stride of
+/// output intervals over every order's state; with `parallel`, tabulated
+/// on several threads.
 pub fn perturbation_maps(
     sys: &System,
     schedule: &Schedule,

@@ -1,5 +1,5 @@
 //! Tabulated step maps: the harmonic-input solves as one linear map per
-//! output step, shared by every frequency.
+//! stride of output steps, shared by every frequency.
 //!
 //! Classical RK4 applied to `ẏ = A(t) y + B(t) p(t)` over the substeps of an
 //! output interval `[t_n, t_{n+1}]` is linear in the state at `t_n` and in
@@ -82,7 +82,7 @@ struct TileHead {
 /// Tiles, stored once however many maps use them: the time-invariant
 /// parts of the maps (the free oscillators of unloaded spans, the
 /// perturbation's order-to-same-order blocks `C̄, K̄`) are the same bits in
-/// every interval of the same substeps.
+/// every stride of the same substeps.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Pool {
     tiles: Vec<TileHead>,
@@ -322,7 +322,7 @@ const STRIDE: usize = 4;
 
 /// The tabulated maps of one case: per stride of output intervals the state
 /// map and the rows of the output times inside it, and the output rows at
-/// the strides' ends.
+/// `t_0` and at each stride's end.
 ///
 /// Operand rows of the lane buffers: the states `0 .. states` (`u` rows,
 /// then `v` rows, of the possibly stacked system), then the stride's
@@ -481,7 +481,7 @@ impl StageSource for UnitStages {
             .times
             .iter()
             .position(|&s| (s - t).abs() <= self.tol)
-            .expect("every stage time is one of the interval's");
+            .expect("every stage time is one of the stride's");
         let (lanes, w) = (self.lanes, self.wheels);
         let r = &mut self.r[k];
         r.fill(0.0);
@@ -507,7 +507,8 @@ impl StageSource for UnitStages {
 /// Stage times closer than this many output steps are one input.
 const TIME_TOL: f64 = 1e-9;
 
-/// The distinct stage times of one output interval, in order.
+/// The distinct stage times of a run of substeps (an interval or a
+/// stride), in order.
 fn stage_times(interval: &[Substep], tol: f64) -> Vec<f64> {
     let mut ts: Vec<f64> = Vec::with_capacity(2 * interval.len() + 1);
     for s in interval {
@@ -708,46 +709,70 @@ impl Nonzeros {
 }
 
 /// How many times more multiply–adds per lane the model's dense estimate
-/// may count than its sparse one and the maps still win: the product runs
-/// at 1.2–1.6 AVX-512 multiply–adds per cycle here, the sparse RK4
-/// operator at about 0.46, and the estimate counts whole trains as one
-/// block where the maps find vehicles off the bridge apart. Calibrated on
-/// `scale_vehicles` against `scale_vehicles_lanes` (BENCHMARKS.md): 250
-/// frequencies, 1 s, the two paths equal at 4 coaches (estimate ratio
-/// 3.8), the maps 1.2–1.4× faster at 1–2 coaches, 1.2× slower at 8.
-const DENSE_ADVANTAGE: f64 = 4.0;
+/// may count than its sparse one and the maps still win. The product runs
+/// at the multiply–add rate and the sparse RK4 operator is load-bound, and
+/// the estimate counts whole trains as one block where the maps find
+/// vehicles off the bridge apart. Calibrated on `scale_vehicles_maps`
+/// against `scale_vehicles_lanes` (BENCHMARKS.md; 250 frequencies, 1 s) on
+/// the AVX2 machine, where the dense product is slowest relative to the
+/// lane kernel: maps 137 / 242 / 550 ms against lanes 157 / 232 / 371 ms
+/// at 1 / 2 / 4 coaches: the two equal at 2 coaches, where the model
+/// needs 3.4 (0.9 at 1 coach, 41 at 3, 0.6 for the paper case at 1000
+/// frequencies, 14 at 100). The choice must not depend on the CPU (a
+/// resumed run on another machine must take the same path), so AVX-512
+/// machines, where the maps win further, use the same figure.
+const DENSE_ADVANTAGE: f64 = 3.0;
+
+/// The tabulation's cost in RK4 solves of its lanes (padded to whole
+/// blocks): packing, interning and the inner output rows come on top of
+/// the integration. Measured on the paper case: 114–127 ms against the
+/// lane kernel's 1.2 s for 2000 lanes, i.e. about 1.5 solves of its 128.
+const TABULATION_OVERHEAD: f64 = 1.5;
 
 /// The most memory the maps of one case may take (bytes).
 const MAP_BUDGET: f64 = 256e6;
 
-/// Whether the solve of `sys` over `schedule` for `freqs` frequencies by
-/// `method` runs through tabulated step maps, decided from the model
-/// before any work (and so the same in a resumed run).
+/// Whether the solve of `sys` over `schedule` for `freqs` frequencies and
+/// `outputs` outputs by `method` runs through tabulated step maps, decided
+/// from the model before any work (and so the same in a resumed run, and on
+/// any CPU).
 ///
-/// Per output interval the exact solve couples `m` states (the vehicles'
-/// and those of every mode a wheel touches): a dense product of about
-/// `m(m + wheels·stage times)` multiply–adds per lane, against about `10·n`
+/// Per stride of [`STRIDE`] output intervals the exact solve couples `m`
+/// states (the vehicles' and those of every mode a wheel touches in it): a
+/// dense product of about `m(m + wheels·stage times)` multiply–adds per
+/// lane, plus, at each output time inside the stride, its output rows over
+/// the state and (on average) half the stride's inputs; against about `10·n`
 /// per RK4 stage for the sparse operator of `n` DOFs. The perturbation
 /// series of order `K` couples every state through `C̄, K̄`: its maps are
 /// block lower-triangular over the `K + 1` orders, about `(2n)²(K+1)(K+2)/2`
-/// plus the inputs, against about `20·n` per order and stage. Tabulating
-/// costs one RK4 solve of about `2n + wheels·stage times` lanes (the
-/// orders' blocks are shifted copies of order 0's),
-/// so the maps need enough frequencies to share it.
-pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: Method) -> bool {
+/// plus the inputs and the inner output rows (every order's), against about
+/// `20·n` per order and stage. Tabulating costs one RK4 solve of about
+/// `2n + wheels·stage times` lanes (the orders' blocks are shifted copies
+/// of order 0's), so the maps need enough frequencies to share it.
+pub fn tabulation_pays(
+    sys: &System,
+    schedule: &Schedule,
+    freqs: usize,
+    outputs: usize,
+    method: Method,
+) -> bool {
     let n = sys.n_dofs();
     let nv = sys.vehicle.n_dofs();
     let wheels = sys.n_wheels();
     let tol = TIME_TOL * schedule.grid.step;
     let mut touched = vec![false; sys.bridge.n_modes()];
     let (mut dense, mut stored, mut sparse, mut tab_lanes) = (0.0, 0.0, 0.0, 0.0);
-    for iv in &schedule.intervals {
-        let inputs = (wheels * stage_times(iv, tol).len()) as f64;
-        let stages = iv.len() as f64 * 4.0;
+    let n_steps = schedule.intervals.len();
+    for first in (0..n_steps).step_by(STRIDE) {
+        let ivs = &schedule.intervals[first..(first + STRIDE).min(n_steps)];
+        let substeps: Vec<Substep> = ivs.concat();
+        let inputs = (wheels * stage_times(&substeps, tol).len()) as f64;
+        let stages = substeps.len() as f64 * 4.0;
+        let inner = (ivs.len() - 1) as f64;
         match method {
             Method::Exact => {
                 touched.fill(false);
-                for s in iv {
+                for s in &substeps {
                     for i in 0..wheels {
                         let x = sys.wheel_position(i, s.side());
                         if let Some(span) = sys.bridge.span_at(x) {
@@ -758,15 +783,18 @@ pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: 
                 }
                 let coupled = touched.iter().filter(|&&t| t).count();
                 let m = 2.0 * (nv + coupled) as f64;
-                dense += m * (m + inputs) + 4.0 * (touched.len() - coupled) as f64;
+                dense += m * (m + inputs)
+                    + 4.0 * (touched.len() - coupled) as f64
+                    + inner * outputs as f64 * (m + inputs / 2.0);
                 sparse += stages * 10.0 * n as f64;
                 tab_lanes = f64::max(tab_lanes, 2.0 * n as f64 + inputs);
             }
             Method::Perturbation { order } => {
                 let (m, k) = (2.0 * n as f64, (order + 1) as f64);
-                dense += m * m * k * (k + 1.0) / 2.0 + k * m * inputs;
-                // The order-to-same-order blocks are shared by the intervals.
-                stored += m * m * k * (k - 1.0) / 2.0 + k * m * inputs;
+                let inner_rows = inner * outputs as f64 * k * (k * m + inputs / 2.0);
+                dense += m * m * k * (k + 1.0) / 2.0 + k * m * inputs + inner_rows;
+                // The order-to-same-order blocks are shared by the strides.
+                stored += m * m * k * (k - 1.0) / 2.0 + k * m * inputs + inner_rows;
                 sparse += stages * k * 20.0 * n as f64;
                 tab_lanes = f64::max(tab_lanes, m + inputs);
             }
@@ -776,7 +804,7 @@ pub fn tabulation_pays(sys: &System, schedule: &Schedule, freqs: usize, method: 
         stored = dense;
     }
     let lanes = 2.0 * freqs as f64;
-    let share = 1.0 - tab_lanes / lanes;
+    let share = 1.0 - TABULATION_OVERHEAD * padded(tab_lanes as usize) as f64 / lanes;
     share > 0.0 && dense <= DENSE_ADVANTAGE * share * sparse && stored * 8.0 <= MAP_BUDGET
 }
 
@@ -861,7 +889,7 @@ fn offset_patterns(times: &[Vec<f64>], starts: &[f64], tol: f64) -> (Vec<Vec<f64
     (patterns, pattern_of)
 }
 
-/// One tabulated item: an interval's map or an output time's rows.
+/// One tabulated item: a stride's maps or an output time's rows.
 enum Tabulated {
     Step(StepMap),
     Output(Packed),
@@ -1486,18 +1514,19 @@ mod tests {
         let maps = exact_maps(&sys, &sch, &outputs(&sys), false);
         // Wheel 1 on span 1 only: vehicle (20 states) + span 1 (10) coupled,
         // spans 2 and 3 are ten free oscillators of two states.
-        let last = &maps.steps.last().expect("steps").map;
+        let stride = maps.steps.last().expect("steps");
+        let last = &stride.map;
         let sizes: Vec<u32> = last.panels.iter().map(|p| p.n_rows).collect();
         assert_eq!(sizes.iter().sum::<u32>(), 50);
         assert_eq!(sizes.iter().filter(|&&r| r == 2).count(), 10, "{sizes:?}");
-        let dense = 50 * (50 + 5 * 4);
+        let dense = 50 * (50 + maps.patterns[stride.pattern].len() * 4);
         assert!(last.work < dense * 2 / 3, "{} of {dense}", last.work);
     }
 
     /// The paper case's maps pay at its 1000 frequencies (exact and
-    /// perturbation order 2), not at 16 (the
-    /// tabulation is a solve of about 70 lanes), and not for a train of
-    /// eight coaches coupled through the bridge.
+    /// perturbation order 2), not at 100 (the tabulation costs about 1.5
+    /// solves of 128 lanes), and not for trains of four or eight coaches
+    /// coupled through the bridge (measured slower there, BENCHMARKS.md).
     #[test]
     fn tabulation_pays_where_measured() {
         use crate::model::testing::paper_system_with;
@@ -1505,18 +1534,26 @@ mod tests {
         let sys = paper_system();
         let grid = TimeGrid::new(2.0, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        assert!(tabulation_pays(&sys, &sch, 1000, Method::Exact));
+        assert!(tabulation_pays(&sys, &sch, 1000, 5, Method::Exact));
         assert!(tabulation_pays(
             &sys,
             &sch,
             1000,
-            Method::Perturbation { order: 1 }
+            5,
+            Method::Perturbation { order: 2 }
         ));
-        assert!(!tabulation_pays(&sys, &sch, 16, Method::Exact));
-        let coach = Vehicle::four_axle(&FourAxleParams::paper());
-        let long = paper_system_with(Vehicle::train(&vec![coach; 8], &[7.5; 8]));
+        assert!(!tabulation_pays(&sys, &sch, 100, 5, Method::Exact));
         let grid = TimeGrid::new(1.0, 0.001);
-        let sch = Schedule::new(grid, 2, &long.crossing_times(grid.end()));
-        assert!(!tabulation_pays(&long, &sch, 250, Method::Exact));
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        assert!(tabulation_pays(&sys, &sch, 250, 5, Method::Exact));
+        let coach = Vehicle::four_axle(&FourAxleParams::paper());
+        for coaches in [4, 8] {
+            let long = paper_system_with(Vehicle::train(
+                &vec![coach.clone(); coaches],
+                &vec![7.5; coaches],
+            ));
+            let sch = Schedule::new(grid, 2, &long.crossing_times(grid.end()));
+            assert!(!tabulation_pays(&long, &sch, 250, 5, Method::Exact));
+        }
     }
 }

@@ -11,10 +11,12 @@ use arrow::array::{
 use arrow::datatypes::{DataType, Field, Int32Type, Schema};
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_writer::{ArrowColumnChunk, compute_leaves};
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
+use rayon::prelude::*;
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
@@ -80,6 +82,52 @@ impl Table {
 
     /// Encodes the table as Parquet bytes.
     pub fn to_parquet(self) -> Result<Vec<u8>> {
+        self.encode_grouped(None)
+    }
+
+    /// [`Table::to_parquet`] with row groups of at most `max_rows` rows
+    /// (the writer's default without).
+    fn encode_grouped(self, max_rows: Option<usize>) -> Result<Vec<u8>> {
+        let rows = self.rows();
+        let (schema, arrays, props) = self.into_arrow(max_rows)?;
+        let max_rows = props.max_row_group_row_count().unwrap_or(usize::MAX).max(1);
+        let mut buf = Vec::new();
+        // ArrowWriter's file, row groups and encoders, but its columns
+        // encoded on the rayon pool (compression dominates, and a table's
+        // columns are independent): the same bytes as `ArrowWriter::write`.
+        let writer = ArrowWriter::try_new(&mut buf, schema.clone(), Some(props)).map_err(perr)?;
+        let (mut file, factory) = writer.into_serialized_writer().map_err(perr)?;
+        for (group, start) in (0..rows).step_by(max_rows).enumerate() {
+            let len = max_rows.min(rows - start);
+            let writers = factory.create_column_writers(group).map_err(perr)?;
+            let chunks: Vec<parquet::errors::Result<ArrowColumnChunk>> = writers
+                .into_par_iter()
+                .zip(arrays.par_iter().zip(schema.fields().par_iter()))
+                .map(|(mut w, (array, field))| {
+                    for leaf in compute_leaves(field, &array.slice(start, len))? {
+                        w.write(&leaf)?;
+                    }
+                    w.close()
+                })
+                .collect();
+            let mut row_group = file.next_row_group().map_err(perr)?;
+            for chunk in chunks {
+                chunk
+                    .and_then(|c| c.append_to_row_group(&mut row_group))
+                    .map_err(perr)?;
+            }
+            row_group.close().map_err(perr)?;
+        }
+        file.close().map_err(perr)?;
+        Ok(buf)
+    }
+
+    /// The Arrow schema and arrays of the table, and the writer properties
+    /// of the result-file contract.
+    fn into_arrow(
+        self,
+        max_rows: Option<usize>,
+    ) -> Result<(Arc<Schema>, Vec<ArrayRef>, WriterProperties)> {
         let rows = self.rows();
         if let Some((name, _)) = self.columns.iter().find(|c| c.1.len() != rows) {
             return Err(Error::Parquet(format!(
@@ -101,7 +149,8 @@ impl Table {
             })
             .unzip();
         let schema = Arc::new(Schema::new(fields));
-        let batch = RecordBatch::try_new(schema.clone(), arrays)
+        // Checks the arrays against the schema.
+        RecordBatch::try_new(schema.clone(), arrays.clone())
             .map_err(|e| Error::Parquet(e.to_string()))?;
         let mut props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(
@@ -115,18 +164,18 @@ impl Table {
                     .map(|(k, v)| KeyValue::new(k, v))
                     .collect(),
             ));
+        if max_rows.is_some() {
+            props = props.set_max_row_group_row_count(max_rows);
+        }
         for c in dictionary_columns {
             props = props.set_column_dictionary_enabled(ColumnPath::from(c), true);
         }
-        let mut buf = Vec::new();
-        let mut writer = ArrowWriter::try_new(&mut buf, schema, Some(props.build()))
-            .map_err(|e| Error::Parquet(e.to_string()))?;
-        writer
-            .write(&batch)
-            .map_err(|e| Error::Parquet(e.to_string()))?;
-        writer.close().map_err(|e| Error::Parquet(e.to_string()))?;
-        Ok(buf)
+        Ok((schema, arrays, props.build()))
     }
+}
+
+fn perr(e: parquet::errors::ParquetError) -> Error {
+    Error::Parquet(e.to_string())
 }
 
 /// The column a swept value becomes: numbers Float64, strings dictionary,
@@ -197,4 +246,72 @@ pub fn read(path: &std::path::Path) -> Result<ReadTable> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(rows: usize) -> Table {
+        let names = vec!["body_acc".to_string(), "mid1_disp".to_string()];
+        Table {
+            columns: vec![
+                (
+                    "output".into(),
+                    Column::Dictionary {
+                        keys: (0..rows).map(|i| (i % 7 == 0) as i32).collect(),
+                        values: names,
+                    },
+                ),
+                ("case".into(), Column::repeated_string("base", rows)),
+                (
+                    "t".into(),
+                    Column::Float64((0..rows).map(|i| (i / 10) as f64 * 1e-3).collect()),
+                ),
+                (
+                    "epsd".into(),
+                    Column::Float64((0..rows).map(|i| (i as f64 * 0.37).sin() * 1e-9).collect()),
+                ),
+                (
+                    "flag".into(),
+                    Column::Boolean((0..rows).map(|i| i % 3 == 0).collect()),
+                ),
+            ],
+            metadata: vec![("units".into(), "{\"t\":\"s\"}".into())],
+        }
+    }
+
+    /// What `ArrowWriter::write` of the whole table gives.
+    fn reference(t: Table, max_rows: Option<usize>) -> Vec<u8> {
+        let (schema, arrays, props) = t.into_arrow(max_rows).expect("valid table");
+        let batch = RecordBatch::try_new(schema.clone(), arrays).expect("valid batch");
+        let mut buf = Vec::new();
+        let mut w = ArrowWriter::try_new(&mut buf, schema, Some(props)).expect("writer");
+        w.write(&batch).expect("written");
+        w.close().expect("closed");
+        buf
+    }
+
+    /// The columns encoded in parallel give ArrowWriter's bytes, with one
+    /// row group, several (the last one short), and none.
+    #[test]
+    fn parallel_columns_write_arrow_writers_bytes() {
+        for (rows, max_rows) in [(5000, None), (25_000, Some(10_000)), (0, None)] {
+            let ours = table(rows).encode_grouped(max_rows).expect("encoded");
+            assert_eq!(ours, reference(table(rows), max_rows), "{rows} rows");
+        }
+        let dir = std::env::temp_dir().join(format!("vbi-parquet-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("t.parquet");
+        std::fs::write(
+            &path,
+            table(25_000).encode_grouped(Some(10_000)).expect("ok"),
+        )
+        .expect("written");
+        let back = read(&path).expect("readable");
+        assert_eq!(back.floats["t"].len(), 25_000);
+        assert_eq!(back.strings["output"][7], "mid1_disp");
+        assert_eq!(back.metadata["units"], "{\"t\":\"s\"}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
