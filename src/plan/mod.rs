@@ -21,8 +21,9 @@ use crate::study::{Case, LoadedStudy, StudyDoc};
 /// changes, or its bits (4: the RK4 kernel uses fused multiply–adds; 5: the
 /// exact solve runs through tabulated step maps, the same results to
 /// rounding but not the same bits, so a resumed run must not mix them with
-/// format 4's; 6: the maps cover strides of several output intervals,
-/// again the same to rounding only).
+/// format 4's; 6: the maps cover strides of several output intervals, and
+/// Monte Carlo samples are tabulated by a chirp-z transform, both again the
+/// same to rounding only).
 pub const KEY_FORMAT: u32 = 6;
 
 /// Samples per Monte Carlo batch.

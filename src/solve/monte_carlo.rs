@@ -11,7 +11,7 @@ use super::rk4::Staged;
 use super::schedule::{Schedule, TimeGrid};
 use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
-use crate::track::samples::{Components, Profile, phases};
+use crate::track::samples::{Components, Profile, ProfileBatch, phases};
 
 /// Output time histories of a batch of samples: `values[(o * times + n) * samples + s]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,6 +67,36 @@ impl LaneProfile for Profile {
     }
 }
 
+/// The track under every lane of a run: `r(x)` and `r'(x)` of lane `l`
+/// into `r[l]`, `d[l]`.
+pub trait LaneSource {
+    fn lanes(&self) -> usize;
+    fn eval_lanes(&self, x: f64, r: &mut [f64], d: &mut [f64]);
+}
+
+impl<P: LaneProfile> LaneSource for Vec<P> {
+    fn lanes(&self) -> usize {
+        self.len()
+    }
+
+    fn eval_lanes(&self, x: f64, r: &mut [f64], d: &mut [f64]) {
+        P::eval_batch(self, x, |l, (v, dv)| {
+            r[l] = v;
+            d[l] = dv;
+        });
+    }
+}
+
+impl LaneSource for ProfileBatch {
+    fn lanes(&self) -> usize {
+        ProfileBatch::lanes(self)
+    }
+
+    fn eval_lanes(&self, x: f64, r: &mut [f64], d: &mut [f64]) {
+        self.eval_into(x, r, d);
+    }
+}
+
 impl LaneProfile for crate::track::measured::MeasuredProfile {
     fn eval(&self, x: f64) -> (f64, f64) {
         crate::track::measured::MeasuredProfile::eval(self, x)
@@ -85,25 +115,24 @@ struct McSystem<'a, P> {
     cfg: [Configuration; 3],
     r: [Vec<f64>; 3],
     r_dot: [Vec<f64>; 3],
-    profiles: Vec<P>,
+    profiles: P,
     /// Added to the integrator's time: `−run_in` during the run-in.
     offset: f64,
 }
 
-impl<P: LaneProfile> McSystem<'_, P> {
+impl<P: LaneSource> McSystem<'_, P> {
     /// Configuration and track input of stage `k` at integrator time `t`.
     fn fill(&mut self, k: usize, t: f64, side: f64) {
         let (t, side) = (t + self.offset, side + self.offset);
         self.sys.configure(t, side, &mut self.cfg[k]);
-        let lanes = self.profiles.len();
+        let lanes = self.profiles.lanes();
         let speed = self.sys.speed;
         for (i, w) in self.sys.vehicle.wheelsets.iter().enumerate() {
             let x = speed * t - w.offset;
-            let (r, r_dot) = (&mut self.r[k], &mut self.r_dot[k]);
-            P::eval_batch(&self.profiles, x, |l, (v, d)| {
-                r[i * lanes + l] = v;
-                r_dot[i * lanes + l] = speed * d;
-            });
+            let r = &mut self.r[k][i * lanes..(i + 1) * lanes];
+            let r_dot = &mut self.r_dot[k][i * lanes..(i + 1) * lanes];
+            self.profiles.eval_lanes(x, r, r_dot);
+            r_dot.iter_mut().for_each(|d| *d *= speed);
         }
     }
 
@@ -111,13 +140,13 @@ impl<P: LaneProfile> McSystem<'_, P> {
         Excitation {
             r: Some(&self.r[k]),
             r_dot: Some(&self.r_dot[k]),
-            stride: self.profiles.len(),
+            stride: self.profiles.lanes(),
             static_loads: true,
         }
     }
 }
 
-impl<P: LaneProfile> Staged for McSystem<'_, P> {
+impl<P: LaneSource> Staged for McSystem<'_, P> {
     fn prepare(&mut self, k: usize, t: f64, side: f64) {
         self.fill(k, t, side);
     }
@@ -165,28 +194,26 @@ pub fn simulate(
         -sys.speed * run_in - last_offset - 1.0,
         sys.speed * schedule.grid.end() + 1.0,
     );
-    let mut planner = rustfft::FftPlanner::new();
-    let profiles: Vec<Profile> = samples
-        .map(|s| {
-            let ph = phases(seed, s, components.omega.len());
-            Profile::with_planner(components, &ph, x0, x1, &mut planner)
-        })
+    let mut planner = crate::track::samples::Transforms::default();
+    let ph: Vec<Vec<f64>> = samples
+        .map(|s| phases(seed, s, components.omega.len()))
         .collect();
-    simulate_profiles(sys, schedule, observables, profiles, run_in)
+    let batch = ProfileBatch::tabulate(components, &ph, x0, x1, &mut planner);
+    simulate_profiles(sys, schedule, observables, batch, run_in)
 }
 
 /// Integrates one lane per profile (from rest at `t = −run_in`, `run_in`
 /// rounded down to whole output steps) and returns every output's history on
 /// the schedule's output grid: the engine of [`simulate`], and of the
 /// deterministic response to a measured profile.
-pub fn simulate_profiles<P: LaneProfile>(
+pub fn simulate_profiles<P: LaneSource>(
     sys: &System,
     schedule: &Schedule,
     observables: &[Observable],
-    profiles: Vec<P>,
+    profiles: P,
     run_in: f64,
 ) -> McHistories {
-    let lanes = profiles.len();
+    let lanes = profiles.lanes();
     let n = sys.n_dofs();
     let run_in_grid = TimeGrid::new(run_in, schedule.grid.step);
     let run_in = run_in_grid.end();
