@@ -11,7 +11,7 @@ use super::rk4::Staged;
 use super::schedule::{Schedule, TimeGrid};
 use crate::model::operator::RowSink;
 use crate::model::{Configuration, Excitation, Observable, System};
-use crate::track::samples::{Components, Profile, ProfileBatch, phases};
+use crate::track::samples::{Components, ProfileBatch, phases};
 
 /// Output time histories of a batch of samples: `values[(o * times + n) * samples + s]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,40 +31,8 @@ impl McHistories {
 }
 
 /// A profile a lane runs over: `(r(x), r'(x))`.
-pub trait LaneProfile: Sized {
+pub trait LaneProfile {
     fn eval(&self, x: f64) -> (f64, f64);
-
-    /// `(r(x), r'(x))` of every profile of a batch, `put(lane, value)`.
-    fn eval_batch(profiles: &[Self], x: f64, mut put: impl FnMut(usize, (f64, f64))) {
-        for (l, p) in profiles.iter().enumerate() {
-            put(l, p.eval(x));
-        }
-    }
-}
-
-impl LaneProfile for Profile {
-    fn eval(&self, x: f64) -> (f64, f64) {
-        Profile::eval(self, x)
-    }
-
-    /// The samples of a batch share one grid: the interval and the Hermite
-    /// weights are found once per call (same values, same roundings).
-    fn eval_batch(profiles: &[Self], x: f64, mut put: impl FnMut(usize, (f64, f64))) {
-        let Some(first) = profiles.first() else {
-            return;
-        };
-        let basis = first.basis(x);
-        for (l, p) in profiles.iter().enumerate() {
-            put(
-                l,
-                if p.same_grid(first) {
-                    p.eval_with(&basis)
-                } else {
-                    p.eval(x)
-                },
-            );
-        }
-    }
 }
 
 /// The track under every lane of a run: `r(x)` and `r'(x)` of lane `l`
@@ -80,10 +48,9 @@ impl<P: LaneProfile> LaneSource for Vec<P> {
     }
 
     fn eval_lanes(&self, x: f64, r: &mut [f64], d: &mut [f64]) {
-        P::eval_batch(self, x, |l, (v, dv)| {
-            r[l] = v;
-            d[l] = dv;
-        });
+        for ((p, r), d) in self.iter().zip(r).zip(d) {
+            (*r, *d) = p.eval(x);
+        }
     }
 }
 

@@ -521,6 +521,20 @@ fn stage_times(interval: &[Substep], tol: f64) -> Vec<f64> {
     ts
 }
 
+/// The strides of [`STRIDE`] intervals of `schedule` (the last may be
+/// shorter), with the distinct stage times of each.
+fn strides(schedule: &Schedule, tol: f64) -> Vec<(std::ops::Range<usize>, Vec<f64>)> {
+    let n_steps = schedule.intervals.len();
+    (0..n_steps)
+        .step_by(STRIDE)
+        .map(|n| {
+            let r = n..(n + STRIDE).min(n_steps);
+            let times = stage_times(&schedule.intervals[r.clone()].concat(), tol);
+            (r, times)
+        })
+        .collect()
+}
+
 /// `n` rounded up to whole blocks, so that tabulation runs full blocks only.
 fn padded(n: usize) -> usize {
     n.div_ceil(BLOCK) * BLOCK
@@ -619,8 +633,11 @@ struct Worker<S> {
     u: Vec<f64>,
     v: Vec<f64>,
     m: Vec<f64>,
-    /// The dense maps to the state at a stride's inner output times.
+    /// The dense maps to the state at a stride's inner output times, and
+    /// the lanes' state copied at those times.
     inner: Vec<Vec<f64>>,
+    snap_u: Vec<f64>,
+    snap_v: Vec<f64>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
 }
@@ -762,11 +779,9 @@ pub fn tabulation_pays(
     let tol = TIME_TOL * schedule.grid.step;
     let mut touched = vec![false; sys.bridge.n_modes()];
     let (mut dense, mut stored, mut sparse, mut tab_lanes) = (0.0, 0.0, 0.0, 0.0);
-    let n_steps = schedule.intervals.len();
-    for first in (0..n_steps).step_by(STRIDE) {
-        let ivs = &schedule.intervals[first..(first + STRIDE).min(n_steps)];
-        let substeps: Vec<Substep> = ivs.concat();
-        let inputs = (wheels * stage_times(&substeps, tol).len()) as f64;
+    for (ivs, times) in strides(schedule, tol) {
+        let substeps: Vec<Substep> = schedule.intervals[ivs.clone()].concat();
+        let inputs = (wheels * times.len()) as f64;
         let stages = substeps.len() as f64 * 4.0;
         let inner = (ivs.len() - 1) as f64;
         match method {
@@ -961,17 +976,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     let step = schedule.grid.step;
     let tol = TIME_TOL * step;
     let n_steps = schedule.intervals.len();
-    let strides: Vec<std::ops::Range<usize>> = (0..n_steps)
-        .step_by(STRIDE)
-        .map(|n| n..(n + STRIDE).min(n_steps))
-        .collect();
-    let times: Vec<Vec<f64>> = strides
-        .iter()
-        .map(|r| {
-            let substeps: Vec<Substep> = schedule.intervals[r.clone()].concat();
-            stage_times(&substeps, tol)
-        })
-        .collect();
+    let (strides, times): (Vec<_>, Vec<_>) = strides(schedule, tol).into_iter().unzip();
     let starts: Vec<f64> = strides
         .iter()
         .map(|r| schedule.grid.time(r.start))
@@ -1009,6 +1014,8 @@ pub(crate) fn tabulate<S: Tabulable>(
         v: Vec::new(),
         m: Vec::new(),
         inner: Vec::new(),
+        snap_u: Vec::new(),
+        snap_v: Vec::new(),
         local: Pool::default(),
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
@@ -1039,8 +1046,11 @@ pub(crate) fn tabulate<S: Tabulable>(
         w.inner.clear();
         for (k, n) in ivs.enumerate() {
             if k > 0 && inner {
-                let (mut u, mut v, mut m) = (w.u.clone(), w.v.clone(), Vec::new());
-                finish(&mut u, &mut v, &mut m);
+                // The running lanes stay in the natural basis: finish copies.
+                w.snap_u.clone_from(&w.u);
+                w.snap_v.clone_from(&w.v);
+                let mut m = Vec::new();
+                finish(&mut w.snap_u, &mut w.snap_v, &mut m);
                 w.inner.push(m);
             }
             for &sub in &schedule.intervals[n] {
@@ -1053,23 +1063,17 @@ pub(crate) fn tabulate<S: Tabulable>(
     let basis = match invariant && n_steps > 0 {
         true => {
             let mut w = init();
-            // The first interval of the most common substeps (the plain
-            // steps between crossings).
-            let single: Vec<Vec<f64>> = schedule
-                .intervals
-                .iter()
-                .map(|iv| stage_times(iv, tol))
-                .collect();
-            let single_starts: Vec<f64> = (0..n_steps).map(|n| schedule.grid.time(n)).collect();
-            let (single_patterns, single_of) = offset_patterns(&single, &single_starts, tol);
-            let mut count = vec![0usize; single_patterns.len()];
-            single_of.iter().for_each(|&p| count[p] += 1);
-            let common =
-                (0..single_patterns.len()).max_by_key(|&p| (count[p], std::cmp::Reverse(p)));
-            let n = single_of
+            // The first interval of the most common stride (plain steps
+            // between crossings): the order-to-same-order blocks of any
+            // interval share the basis, this one is the typical step.
+            let mut count = vec![0usize; patterns.len()];
+            pattern_of.iter().for_each(|&p| count[p] += 1);
+            let common = (0..patterns.len()).max_by_key(|&p| (count[p], std::cmp::Reverse(p)));
+            let first = pattern_of
                 .iter()
                 .position(|&p| Some(p) == common)
                 .unwrap_or(0);
+            let n = strides[first].start;
             let ts = stage_times(&schedule.intervals[n], tol);
             let n_cols = dense_map(&mut w, n..n + 1, &ts, None, false);
             let at = |i, j| {

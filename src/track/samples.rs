@@ -209,26 +209,17 @@ impl Profile {
         self.eval_with(&self.basis(x))
     }
 
-    /// The interpolation interval and Hermite weights at `x`: the same for
-    /// every profile on the same grid (every sample of a batch), so a batch
-    /// computes them once per wheel and stage.
+    /// The interpolation interval and Hermite weights at `x`.
     pub fn basis(&self, x: f64) -> Basis {
         let (i, s) = locate(self.start, self.inv_dx, self.r.len(), x);
         hermite(i, s, self.dx)
     }
 
-    /// Whether `other` is tabulated on the same grid (so a [`Basis`] of one
-    /// serves the other).
-    pub fn same_grid(&self, other: &Profile) -> bool {
-        self.start == other.start && self.dx == other.dx && self.r.len() == other.r.len()
-    }
-
     /// `(r(x), r'(x))` for a basis from [`Profile::basis`] of this grid.
     pub fn eval_with(&self, b: &Basis) -> (f64, f64) {
         let (i, w) = (b.i, &b.w);
-        let hermite =
-            |f: &[f64], d: &[f64]| w[0] * f[i] + w[1] * d[i] + w[2] * f[i + 1] + w[3] * d[i + 1];
-        (hermite(&self.r, &self.r1), hermite(&self.r1, &self.r2))
+        let at = |f: &[f64], d: &[f64]| interpolate(w, f[i], d[i], f[i + 1], d[i + 1]);
+        (at(&self.r, &self.r1), at(&self.r1, &self.r2))
     }
 }
 
@@ -425,8 +416,8 @@ impl ProfileBatch {
         let (d0, d1) = (lane_row(&g.r1, n, i), lane_row(&g.r1, n, i + 1));
         let (e0, e1) = (lane_row(&g.r2, n, i), lane_row(&g.r2, n, i + 1));
         for l in 0..n.min(r.len()).min(d.len()) {
-            r[l] = w[0] * f0[l] + w[1] * d0[l] + w[2] * f1[l] + w[3] * d1[l];
-            d[l] = w[0] * d0[l] + w[1] * e0[l] + w[2] * d1[l] + w[3] * e1[l];
+            r[l] = interpolate(&w, f0[l], d0[l], f1[l], d1[l]);
+            d[l] = interpolate(&w, d0[l], e0[l], d1[l], e1[l]);
         }
     }
 }
@@ -443,6 +434,13 @@ fn locate(start: f64, inv_dx: f64, points: usize, x: f64) -> (usize, f64) {
     let s = ((x - start) * inv_dx).max(0.0);
     let i = (s.floor() as usize).min(points - 2);
     (i, s - i as f64)
+}
+
+/// The cubic Hermite interpolant of values `f0, f1` and slopes `d0, d1` at
+/// an interval's ends, for weights from [`hermite`].
+#[inline(always)]
+fn interpolate(w: &[f64; 4], f0: f64, d0: f64, f1: f64, d1: f64) -> f64 {
+    w[0] * f0 + w[1] * d0 + w[2] * f1 + w[3] * d1
 }
 
 /// The cubic Hermite weights at `s` of interval `i` of spacing `h`.
