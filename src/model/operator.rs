@@ -159,6 +159,40 @@ impl System {
         self.elements.len() + self.n_wheels()
     }
 
+    /// The vehicle's rows of [`Self::accelerations_rows`] (DOFs `0 ..
+    /// vehicle.n_dofs()`), leaving the contact forces `F_i` in `scratch`
+    /// after the element forces. On their own they are the whole system
+    /// while every wheel is off the bridge and the bridge is at rest (the
+    /// Monte Carlo run-in): the modes' rows are then exact zeros.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn vehicle_rows<const W: usize>(
+        &self,
+        cfg: &Configuration,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        exc: Excitation<'_>,
+        first: usize,
+        scratch: &mut [f64],
+        sink: &mut impl RowSink<W>,
+    ) {
+        let (ef, cf) = scratch.split_at_mut(self.elements.len() * W);
+        self.elements.forces_block::<W>(u, v, s_in, ef);
+        self.contact_rows_block::<W>(cfg, u, v, s_in, exc, first, cf, W);
+        let im = self.inv_mass();
+        for (d, &wheel) in self.elements.wheels_of_dofs().iter().enumerate() {
+            let mut t = self.elements.gather_block::<W>(d, ef);
+            if let Some(i) = wheel {
+                let f = row::<W>(cf, i, W);
+                for l in 0..W {
+                    t[l] -= f[l];
+                }
+            }
+            sink.put(d, &scaled(&t, im[d]));
+        }
+    }
+
     /// Accelerations of the full time-varying system on one block,
     /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, handed to `sink.put(d, a_d)` row by
     /// row in DOF order (each row once, already scaled by `1/M_dd`).
@@ -184,20 +218,9 @@ impl System {
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
     ) {
-        let (ef, cf) = scratch.split_at_mut(self.elements.len() * W);
-        self.elements.forces_block::<W>(u, v, s_in, ef);
-        self.contact_rows_block::<W>(cfg, u, v, s_in, exc, first, cf, W);
+        self.vehicle_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
+        let cf = &scratch[self.elements.len() * W..];
         let im = self.inv_mass();
-        for (d, &wheel) in self.elements.wheels_of_dofs().iter().enumerate() {
-            let mut t = self.elements.gather_block::<W>(d, ef);
-            if let Some(i) = wheel {
-                let f = row::<W>(cf, i, W);
-                for l in 0..W {
-                    t[l] -= f[l];
-                }
-            }
-            sink.put(d, &scaled(&t, im[d]));
-        }
         let nv = self.vehicle.n_dofs();
         for (m, mode) in self.bridge.modes.iter().enumerate() {
             lane_barrier();

@@ -85,6 +85,9 @@ struct McSystem<'a, P> {
     profiles: P,
     /// Added to the integrator's time: `−run_in` during the run-in.
     offset: f64,
+    /// Integrate the vehicle's DOFs alone (the run-in: every wheel on rigid
+    /// track before the bridge, the bridge at rest).
+    vehicle_only: bool,
 }
 
 impl<P: LaneSource> McSystem<'_, P> {
@@ -92,6 +95,10 @@ impl<P: LaneSource> McSystem<'_, P> {
     fn fill(&mut self, k: usize, t: f64, side: f64) {
         let (t, side) = (t + self.offset, side + self.offset);
         self.sys.configure(t, side, &mut self.cfg[k]);
+        debug_assert!(
+            !self.vehicle_only || self.cfg[k].wheels.iter().all(|w| w.len == 0),
+            "the vehicle alone only while every wheel is off the bridge"
+        );
         let lanes = self.profiles.lanes();
         let speed = self.sys.speed;
         for (i, w) in self.sys.vehicle.wheelsets.iter().enumerate() {
@@ -110,6 +117,27 @@ impl<P: LaneSource> McSystem<'_, P> {
             stride: self.profiles.lanes(),
             static_loads: true,
         }
+    }
+}
+
+impl<P: LaneSource> McSystem<'_, P> {
+    /// Integrates from rest over the run-in `warm` (integrator times `0 ..
+    /// run_in`, offset to end at `t = 0`). Before `t = 0` every wheel is on
+    /// rigid track and the bridge stays at rest, its rows exact zeros: with
+    /// `vehicle_only` the run-in (most of the steps) integrates the
+    /// vehicle's rows alone, to the same bits.
+    fn run_in(&mut self, warm: &Schedule, u: &mut [f64], v: &mut [f64]) {
+        if warm.intervals.is_empty() {
+            return;
+        }
+        let lanes = self.profiles.lanes();
+        let rows = if self.vehicle_only {
+            self.sys.vehicle.n_dofs()
+        } else {
+            self.sys.n_dofs()
+        };
+        let (u, v) = (&mut u[..rows * lanes], &mut v[..rows * lanes]);
+        march(self, warm, lanes, u, v, |_, _, _, _| {});
     }
 }
 
@@ -133,9 +161,14 @@ impl<P: LaneSource> Staged for McSystem<'_, P> {
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
     ) {
-        let exc = self.excitation(k);
-        self.sys
-            .accelerations_rows::<W>(&self.cfg[k], u, v, s_in, exc, first, scratch, sink);
+        let (exc, cfg) = (self.excitation(k), &self.cfg[k]);
+        if self.vehicle_only {
+            self.sys
+                .vehicle_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
+        } else {
+            self.sys
+                .accelerations_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
+        }
     }
 }
 
@@ -192,13 +225,13 @@ pub fn simulate_profiles<P: LaneSource>(
         r_dot: std::array::from_fn(|_| vec![0.0; nw * lanes]),
         profiles,
         offset: -run_in,
+        vehicle_only: true,
     };
     let (mut u, mut v) = (vec![0.0; n * lanes], vec![0.0; n * lanes]);
-    if run_in_grid.steps > 0 {
-        let warm = Schedule::new(run_in_grid, schedule.substeps, &[]);
-        march(&mut mc, &warm, lanes, &mut u, &mut v, |_, _, _, _| {});
-    }
+    let warm = Schedule::new(run_in_grid, schedule.substeps, &[]);
+    mc.run_in(&warm, &mut u, &mut v);
     mc.offset = 0.0;
+    mc.vehicle_only = false;
     let times = schedule.grid.len();
     let mut values = vec![0.0; observables.len() * times * lanes];
     let mut a = vec![0.0; n * lanes];
@@ -231,5 +264,54 @@ pub fn simulate_profiles<P: LaneSource>(
         outputs: observables.len(),
         samples: lanes,
         values,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::testing::paper_system;
+
+    /// A smooth profile per lane, different in every lane.
+    struct Wave(f64);
+
+    impl LaneProfile for Wave {
+        fn eval(&self, x: f64) -> (f64, f64) {
+            let k = 0.3 + 0.1 * self.0;
+            (
+                1e-3 * (k * x + self.0).sin(),
+                1e-3 * k * (k * x + self.0).cos(),
+            )
+        }
+    }
+
+    #[test]
+    fn the_vehicle_alone_runs_in_to_the_bits_of_the_whole_system() {
+        let sys = paper_system();
+        let warm = Schedule::new(TimeGrid::new(0.5, 0.001), 1, &[]);
+        let lanes = 11;
+        let state = |vehicle_only| {
+            let mut mc = McSystem {
+                sys: &sys,
+                cfg: std::array::from_fn(|_| sys.new_configuration()),
+                r: std::array::from_fn(|_| vec![0.0; sys.n_wheels() * lanes]),
+                r_dot: std::array::from_fn(|_| vec![0.0; sys.n_wheels() * lanes]),
+                profiles: (0..lanes).map(|l| Wave(l as f64)).collect::<Vec<_>>(),
+                offset: -warm.grid.end(),
+                vehicle_only,
+            };
+            let n = sys.n_dofs() * lanes;
+            let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
+            mc.run_in(&warm, &mut u, &mut v);
+            (u, v)
+        };
+        let (whole, alone) = (state(false), state(true));
+        let bits = |x: &[f64]| x.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&whole.0), bits(&alone.0));
+        assert_eq!(bits(&whole.1), bits(&alone.1));
+        // The vehicle moved and the bridge did not.
+        let nv = sys.vehicle.n_dofs() * lanes;
+        assert!(alone.0[..nv].iter().any(|&x| x.abs() > 1e-6));
+        assert!(whole.0[nv..].iter().all(|&x| x.to_bits() == 0));
     }
 }
