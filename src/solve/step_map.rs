@@ -313,6 +313,18 @@ struct StepMap {
     inner: Vec<Packed>,
 }
 
+/// `out = on_state · to_n` for one output row (`to_n` row-major, a row
+/// per state): the row's states summed in order, its zeros skipped (an
+/// output reads only a few states, in the natural basis).
+fn compose_row(on_state: &[f64], to_n: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for (&c, src) in on_state.iter().zip(to_n.chunks_exact(out.len())) {
+        if c != 0.0 {
+            out.iter_mut().zip(src).for_each(|(o, &x)| *o += c * x);
+        }
+    }
+}
+
 /// Output intervals per tabulated map. A map over several intervals costs
 /// the same per lane as one (a dense product over the coupled states),
 /// and the output times inside it are read from the state at its start
@@ -1137,9 +1149,6 @@ pub(crate) fn tabulate<S: Tabulable>(
             .zip(inner)
             .map(|(n, to_n)| {
                 let o = output_dense(w, n);
-                let on_state = DMatrix::from_fn(output_rows, states, |r, c| o[r * out_cols + c]);
-                let to_n = DMatrix::from_row_slice(states, n_cols, &to_n);
-                let composed = on_state * to_n;
                 let t = schedule.grid.time(n);
                 let j = ts
                     .iter()
@@ -1148,9 +1157,7 @@ pub(crate) fn tabulate<S: Tabulable>(
                 let mut m = vec![0.0; output_rows * n_cols];
                 for r in 0..output_rows {
                     let row = &mut m[r * n_cols..(r + 1) * n_cols];
-                    row.iter_mut()
-                        .enumerate()
-                        .for_each(|(c, x)| *x = composed[(r, c)]);
+                    compose_row(&o[r * out_cols..][..states], &to_n, row);
                     for k in 0..wheels {
                         row[states + j * wheels + k] += o[r * out_cols + states + k];
                     }
