@@ -645,11 +645,9 @@ struct Worker<S> {
     u: Vec<f64>,
     v: Vec<f64>,
     m: Vec<f64>,
-    /// The dense maps to the state at a stride's inner output times, and
-    /// the lanes' state copied at those times.
+    /// The dense maps to the state at a stride's inner output times, in
+    /// the natural coordinates.
     inner: Vec<Vec<f64>>,
-    snap_u: Vec<f64>,
-    snap_v: Vec<f64>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
 }
@@ -1026,14 +1024,12 @@ pub(crate) fn tabulate<S: Tabulable>(
         v: Vec::new(),
         m: Vec::new(),
         inner: Vec::new(),
-        snap_u: Vec::new(),
-        snap_v: Vec::new(),
         local: Pool::default(),
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
     // (the natural one without) into `w.m`, and with `inner`, the maps to
-    // the state at each output time inside them into `w.inner`; returns
-    // their columns.
+    // the state at each output time inside them into `w.inner` (rows in
+    // the natural coordinates, columns in `basis`); returns their columns.
     let dense_map = |w: &mut Worker<S>,
                      ivs: std::ops::Range<usize>,
                      ts: &[f64],
@@ -1058,11 +1054,10 @@ pub(crate) fn tabulate<S: Tabulable>(
         w.inner.clear();
         for (k, n) in ivs.enumerate() {
             if k > 0 && inner {
-                // The running lanes stay in the natural basis: finish copies.
-                w.snap_u.clone_from(&w.u);
-                w.snap_v.clone_from(&w.v);
+                // Rows in the natural coordinates, whatever the basis: the
+                // output rows they meet read only a few of them.
                 let mut m = Vec::new();
-                finish(&mut w.snap_u, &mut w.snap_v, &mut m);
+                shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, &mut m);
                 w.inner.push(m);
             }
             for &sub in &schedule.intervals[n] {
@@ -1105,6 +1100,13 @@ pub(crate) fn tabulate<S: Tabulable>(
     unit_states_into(
         dofs, per_block, n_blocks, b, out_lanes, &mut out_u, &mut out_v,
     );
+    // The inner output times' rows meet maps in the natural coordinates.
+    let (mut nat_u, mut nat_v) = (Vec::new(), Vec::new());
+    if basis.is_some() {
+        unit_states_into(
+            dofs, per_block, n_blocks, None, out_lanes, &mut nat_u, &mut nat_v,
+        );
+    }
     let mut out_r = vec![0.0; wheels * out_lanes];
     for i in 0..wheels {
         out_r[i * out_lanes + states + i] = 1.0;
@@ -1114,9 +1116,10 @@ pub(crate) fn tabulate<S: Tabulable>(
         .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
         .collect();
     let out_groups: [Vec<usize>; 1] = [(0..output_rows).collect()];
-    // Output time n's rows, dense: the state's columns, then the track
-    // input at t_n of each wheel.
-    let output_dense = |w: &mut Worker<S>, n: usize| {
+    // Output time n's rows, dense: the state's columns (in the basis, or
+    // with `natural` in the natural coordinates), then the track input at
+    // t_n of each wheel.
+    let output_dense = |w: &mut Worker<S>, n: usize, natural: bool| {
         let (n_cols, lanes) = (out_cols, out_lanes);
         let exc = Excitation {
             r: Some(&out_r),
@@ -1126,7 +1129,10 @@ pub(crate) fn tabulate<S: Tabulable>(
         };
         let mut out = vec![0.0; output_rows * lanes];
         let t = schedule.grid.time(n);
-        let (u, v) = (&out_u, &out_v);
+        let (u, v) = match natural && basis.is_some() {
+            true => (&nat_u, &nat_v),
+            false => (&out_u, &out_v),
+        };
         w.system
             .outputs(t, schedule.output_side(n), u, v, exc, lanes, &mut out);
         let mut m = vec![0.0; output_rows * n_cols];
@@ -1148,7 +1154,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         let inner = (ivs.start + 1..ivs.end)
             .zip(inner)
             .map(|(n, to_n)| {
-                let o = output_dense(w, n);
+                let o = output_dense(w, n, true);
                 let t = schedule.grid.time(n);
                 let j = ts
                     .iter()
@@ -1174,7 +1180,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
     };
     let output_map = |w: &mut Worker<S>, n: usize| {
-        let m = output_dense(w, n);
+        let m = output_dense(w, n, false);
         let packed = Packed::new(&m, out_cols, &op_of, &out_groups, &out_block, &mut w.local);
         intern(packed, &mut w.local)
     };
