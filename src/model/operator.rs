@@ -50,6 +50,15 @@ pub struct WheelContact {
     pub gp: Vec<f64>,
 }
 
+/// Which rows [`System::accelerations_rows`] forms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Rows {
+    /// Every DOF's.
+    All,
+    /// The vehicle's DOFs' only.
+    Vehicle,
+}
+
 /// Track input at the wheels and whether the static loads act.
 #[derive(Debug, Clone, Copy)]
 pub struct Excitation<'a> {
@@ -159,14 +168,25 @@ impl System {
         self.elements.len() + self.n_wheels()
     }
 
-    /// The vehicle's rows of [`Self::accelerations_rows`] (DOFs `0 ..
-    /// vehicle.n_dofs()`), leaving the contact forces `F_i` in `scratch`
-    /// after the element forces. On their own they are the whole system
-    /// while every wheel is off the bridge and the bridge is at rest (the
-    /// Monte Carlo run-in): the modes' rows are then exact zeros.
+    /// Accelerations of the full time-varying system on one block,
+    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, handed to `sink.put(d, a_d)` row by
+    /// row in DOF order (each row once, already scaled by `1/M_dd`).
+    ///
+    /// The forces are gathered per DOF rather than scattered per element
+    /// and wheel, so each row is formed in registers and leaves once (the
+    /// caller can fold it straight into its own update): first the element
+    /// forces and the contact forces `F_i` of every wheel into `scratch`
+    /// ([`Self::scratch_rows`] rows of stride `W`), then per vehicle DOF
+    /// `0 − Σ b·f_e − F_i`, per mode `0 − (k q + c q̇) + Σ_i φ(x_i)(F_i +
+    /// P_i)`. Per lane these are the operations of the scatter
+    /// ([`Self::accelerations_block`]) in the same order: the same bits.
+    /// With [`Rows::Vehicle`] only the vehicle's rows are formed (and `u`,
+    /// `v` need no mode rows): the whole system while every wheel is off
+    /// the bridge and the bridge is at rest (the Monte Carlo run-in), whose
+    /// mode rows are then exact zeros.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(crate) fn vehicle_rows<const W: usize>(
+    pub(crate) fn accelerations_rows<const W: usize>(
         &self,
         cfg: &Configuration,
         u: &[f64],
@@ -176,6 +196,7 @@ impl System {
         first: usize,
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
+        rows: Rows,
     ) {
         let (ef, cf) = scratch.split_at_mut(self.elements.len() * W);
         self.elements.forces_block::<W>(u, v, s_in, ef);
@@ -191,36 +212,9 @@ impl System {
             }
             sink.put(d, &scaled(&t, im[d]));
         }
-    }
-
-    /// Accelerations of the full time-varying system on one block,
-    /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, handed to `sink.put(d, a_d)` row by
-    /// row in DOF order (each row once, already scaled by `1/M_dd`).
-    ///
-    /// The forces are gathered per DOF rather than scattered per element
-    /// and wheel, so each row is formed in registers and leaves once (the
-    /// caller can fold it straight into its own update): first the element
-    /// forces and the contact forces `F_i` of every wheel into `scratch`
-    /// ([`Self::scratch_rows`] rows of stride `W`), then per vehicle DOF
-    /// `0 − Σ b·f_e − F_i`, per mode `0 − (k q + c q̇) + Σ_i φ(x_i)(F_i +
-    /// P_i)`. Per lane these are the operations of the scatter
-    /// ([`Self::accelerations_block`]) in the same order: the same bits.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    pub(crate) fn accelerations_rows<const W: usize>(
-        &self,
-        cfg: &Configuration,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
-        exc: Excitation<'_>,
-        first: usize,
-        scratch: &mut [f64],
-        sink: &mut impl RowSink<W>,
-    ) {
-        self.vehicle_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
-        let cf = &scratch[self.elements.len() * W..];
-        let im = self.inv_mass();
+        if rows == Rows::Vehicle {
+            return;
+        }
         let nv = self.vehicle.n_dofs();
         for (m, mode) in self.bridge.modes.iter().enumerate() {
             lane_barrier();
@@ -513,7 +507,17 @@ impl System {
                     let (u, v) = (&u[first..], &v[first..]);
                     let s = &mut scratch[..rows * W];
                     let mut store = StoreRows::new(&mut a[first..], lanes);
-                    self.accelerations_rows::<W>(cfg, u, v, lanes, exc, first, s, &mut store);
+                    self.accelerations_rows::<W>(
+                        cfg,
+                        u,
+                        v,
+                        lanes,
+                        exc,
+                        first,
+                        s,
+                        &mut store,
+                        Rows::All,
+                    );
                     if let Some(f) = forces.as_deref_mut() {
                         for i in 0..self.n_wheels() {
                             let fi = *row::<W>(&s[ne * W..], i, W);

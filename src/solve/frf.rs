@@ -17,7 +17,7 @@ use super::schedule::Schedule;
 use super::step_map::{
     HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
 };
-use crate::model::operator::RowSink;
+use crate::model::operator::{RowSink, Rows};
 use crate::model::{Configuration, Excitation, Observable, System};
 
 /// Output amplitudes `o(ω, t)` of a chunk of frequencies on the output grid.
@@ -384,7 +384,7 @@ impl<I: StageSource> Staged for ExactFrf<'_, I> {
     ) {
         let (cfg, exc) = self.stages.stage(k);
         self.sys
-            .accelerations_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
+            .accelerations_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink, Rows::All);
     }
 }
 

@@ -4,7 +4,7 @@
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
-use crate::model::operator::RowSink;
+use crate::model::operator::{RowSink, Rows};
 use crate::model::{Configuration, Excitation, Observable, System};
 
 /// `μ_o(t_n)` of each observable, `values[o * times + n]`; contact forces
@@ -52,8 +52,17 @@ impl Staged for MeanSystem<'_> {
         sink: &mut impl RowSink<W>,
     ) {
         let exc = Excitation::STATIC_LOADS;
-        self.sys
-            .accelerations_rows::<W>(&self.cfg[k], u, v, s_in, exc, first, scratch, sink);
+        self.sys.accelerations_rows::<W>(
+            &self.cfg[k],
+            u,
+            v,
+            s_in,
+            exc,
+            first,
+            scratch,
+            sink,
+            Rows::All,
+        );
     }
 }
 

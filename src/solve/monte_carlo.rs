@@ -9,7 +9,7 @@ use std::ops::Range;
 use super::march;
 use super::rk4::Staged;
 use super::schedule::{Schedule, TimeGrid};
-use crate::model::operator::RowSink;
+use crate::model::operator::{RowSink, Rows};
 use crate::model::{Configuration, Excitation, Observable, System};
 use crate::track::samples::{Components, ProfileBatch, phases};
 
@@ -162,13 +162,12 @@ impl<P: LaneSource> Staged for McSystem<'_, P> {
         sink: &mut impl RowSink<W>,
     ) {
         let (exc, cfg) = (self.excitation(k), &self.cfg[k]);
-        if self.vehicle_only {
-            self.sys
-                .vehicle_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
-        } else {
-            self.sys
-                .accelerations_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink);
-        }
+        let rows = match self.vehicle_only {
+            true => Rows::Vehicle,
+            false => Rows::All,
+        };
+        self.sys
+            .accelerations_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink, rows);
     }
 }
 
