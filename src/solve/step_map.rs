@@ -752,8 +752,8 @@ const DENSE_ADVANTAGE: f64 = 3.0;
 
 /// The tabulation's cost in RK4 solves of its lanes (padded to whole
 /// blocks): packing, interning and the inner output rows come on top of
-/// the integration. Measured on the paper case: 114–127 ms against the
-/// lane kernel's 1.2 s for 2000 lanes, i.e. about 1.5 solves of its 128.
+/// the integration. Measured on the paper case: 105–127 ms against the
+/// lane kernel's 1.2 s for 2000 lanes, i.e. 1.4–1.7 solves of its 128.
 const TABULATION_OVERHEAD: f64 = 1.5;
 
 /// The most memory the maps of one case may take (bytes).
