@@ -753,7 +753,7 @@ const DENSE_ADVANTAGE: f64 = 3.0;
 /// The tabulation's cost in RK4 solves of its lanes (padded to whole
 /// blocks): packing, interning and the inner output rows come on top of
 /// the integration. Measured on the paper case: 105–127 ms against the
-/// lane kernel's 1.2 s for 2000 lanes, i.e. 1.4–1.7 solves of its 128.
+/// lane kernel's 1.23 s for 2000 lanes, i.e. 1.3–1.6 solves of its 128.
 const TABULATION_OVERHEAD: f64 = 1.5;
 
 /// The most memory the maps of one case may take (bytes).
