@@ -690,6 +690,27 @@ fn components(m: &[f64], n: usize, n_cols: usize) -> Vec<Vec<usize>> {
     groups
 }
 
+/// The rows of the `n × n_cols` matrix `m` grouped by the set of column
+/// blocks (`block[c]`) they read, groups in order of their first row: a
+/// panel's rows then read the same blocks, and none pays for another's
+/// (the perturbation's term rows read one or two orders each, and rows of
+/// several orders in one panel would read the union).
+fn rows_by_blocks(m: &[f64], n: usize, n_cols: usize, block: &[u32]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<(u64, Vec<usize>)> = Vec::new();
+    for (r, row) in m.chunks_exact(n_cols).take(n).enumerate() {
+        let mask = row
+            .iter()
+            .zip(block)
+            .filter(|(x, _)| **x != 0.0)
+            .fold(0u64, |b, (_, &k)| b | 1 << k.min(63));
+        match groups.iter_mut().find(|(g, _)| *g == mask) {
+            Some((_, rows)) => rows.push(r),
+            None => groups.push((mask, vec![r])),
+        }
+    }
+    groups.into_iter().map(|(_, rows)| rows).collect()
+}
+
 /// The nonzero pattern of a row-major matrix as one bit mask per row.
 struct Nonzeros {
     words: usize,
@@ -1115,7 +1136,6 @@ pub(crate) fn tabulate<S: Tabulable>(
     let op_of: Vec<u32> = (0..states as u32)
         .chain((0..wheels as u32).map(|i| (states + max_inputs) as u32 + i))
         .collect();
-    let out_groups: [Vec<usize>; 1] = [(0..output_rows).collect()];
     // Output time n's rows, dense: the state's columns (in the basis, or
     // with `natural` in the natural coordinates), then the track input at
     // t_n of each wheel.
@@ -1168,7 +1188,8 @@ pub(crate) fn tabulate<S: Tabulable>(
                         row[states + j * wheels + k] += o[r * out_cols + states + k];
                     }
                 }
-                let packed = Packed::new(&m, n_cols, &identity, &out_groups, &block, &mut w.local);
+                let groups = rows_by_blocks(&m, output_rows, n_cols, &block);
+                let packed = Packed::new(&m, n_cols, &identity, &groups, &block, &mut w.local);
                 intern(packed, &mut w.local)
             })
             .collect();
@@ -1181,7 +1202,8 @@ pub(crate) fn tabulate<S: Tabulable>(
     };
     let output_map = |w: &mut Worker<S>, n: usize| {
         let m = output_dense(w, n, false);
-        let packed = Packed::new(&m, out_cols, &op_of, &out_groups, &out_block, &mut w.local);
+        let groups = rows_by_blocks(&m, output_rows, out_cols, &out_block);
+        let packed = Packed::new(&m, out_cols, &op_of, &groups, &out_block, &mut w.local);
         intern(packed, &mut w.local)
     };
     let n_strides = strides.len();
