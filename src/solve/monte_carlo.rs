@@ -95,7 +95,7 @@ impl<P: LaneSource> McSystem<'_, P> {
     fn fill(&mut self, k: usize, t: f64, side: f64) {
         let (t, side) = (t + self.offset, side + self.offset);
         self.sys.configure(t, side, &mut self.cfg[k]);
-        debug_assert!(
+        assert!(
             !self.vehicle_only || self.cfg[k].wheels.iter().all(|w| w.len == 0),
             "the vehicle alone only while every wheel is off the bridge"
         );

@@ -1543,6 +1543,29 @@ mod tests {
         }
     }
 
+    /// Rows go to one group per set of column blocks they read, so that no
+    /// panel reads a block for rows that do not: four rows over blocks
+    /// 0, 0, 1 and 2 of three columns each.
+    #[test]
+    fn rows_group_by_the_blocks_they_read() {
+        let block = [0, 0, 0, 1, 1, 1, 2, 2, 2];
+        #[rustfmt::skip]
+        let m = [
+            1.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, // block 0
+            0.0, 3.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, // blocks 0, 1
+            0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, // block 0
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 6.0, // block 2
+        ];
+        let groups = rows_by_blocks(&m, 4, 9, &block);
+        assert_eq!(groups, vec![vec![0, 2], vec![1], vec![3]]);
+        let mut pool = Pool::default();
+        let ops: Vec<u32> = (0..9).collect();
+        let packed = Packed::new(&m, 9, &ops, &groups, &block, &mut pool);
+        // Rows 0 and 2 share a panel over their two columns; rows 1 and 3
+        // read only their own.
+        assert_eq!(packed.work, 2 * 2 + 2 + 1);
+    }
+
     /// Free bridge modes are found as their own two-state components, and
     /// the maps' work per lane is a fraction of a dense step.
     #[test]
