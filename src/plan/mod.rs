@@ -23,8 +23,10 @@ use crate::study::{Case, LoadedStudy, StudyDoc};
 /// rounding but not the same bits, so a resumed run must not mix them with
 /// format 4's; 6: the maps cover strides of several output intervals, and
 /// Monte Carlo samples are tabulated by a chirp-z transform, both again the
-/// same to rounding only; 7: the perturbation maps' inner output rows are
-/// composed without nalgebra's fused GEMM, rounding again).
+/// same to rounding only; 7: the maps' inner output rows are composed in a
+/// fixed order of their own, in natural coordinates for the perturbation
+/// series, where nalgebra handed products of more than five rows to
+/// matrixmultiply's run-time chosen kernel: rounding again).
 pub const KEY_FORMAT: u32 = 7;
 
 /// Samples per Monte Carlo batch.

@@ -19,6 +19,7 @@
 //! basis whose condition or residual is not small is refused, and the
 //! caller keeps the natural basis.
 
+use super::product::product;
 use nalgebra::{DMatrix, linalg::Schur, linalg::balancing::balance_parlett_reinsch};
 use num_complex::Complex64;
 
@@ -59,8 +60,8 @@ impl BlockBasis {
         let cluster_of_block = clusters(&t, &blocks);
         let y = separate(&t, &blocks, &cluster_of_block)?;
         let y_inv = y.solve_upper_triangular(&DMatrix::identity(n, n))?;
-        let mut v = &q * &y;
-        let mut v_inv = &y_inv * q.transpose();
+        let mut v = product(&q, &y);
+        let mut v_inv = product(&y_inv, &q.transpose());
         for i in 0..n {
             v.row_mut(i).scale_mut(s[i]);
             v_inv.column_mut(i).scale_mut(1.0 / s[i]);
@@ -86,7 +87,7 @@ impl BlockBasis {
 
     /// `‖(V⁻¹ A V)_{ij}‖` over the pairs `i, j` of different clusters.
     pub fn off_cluster(&self, a: &DMatrix<f64>) -> f64 {
-        let d = &self.v_inv * a * &self.v;
+        let d = product(&product(&self.v_inv, a), &self.v);
         let mut sum = 0.0;
         for j in 0..d.ncols() {
             for i in 0..d.nrows() {

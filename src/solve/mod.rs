@@ -9,6 +9,7 @@ pub mod mean;
 pub mod monte_carlo;
 pub mod moving_force;
 pub mod perturbation;
+pub mod product;
 pub mod rk4;
 pub mod schedule;
 pub mod step_map;

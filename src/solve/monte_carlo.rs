@@ -224,7 +224,9 @@ pub fn simulate_profiles<P: LaneSource>(
         r_dot: std::array::from_fn(|_| vec![0.0; nw * lanes]),
         profiles,
         offset: -run_in,
-        vehicle_only: true,
+        // Every wheel is behind the leading one (a validated study's
+        // vehicle, `e_i ≥ 0`), so none reaches the bridge before t = 0.
+        vehicle_only: sys.speed > 0.0 && sys.vehicle.wheelsets.iter().all(|w| w.offset >= 0.0),
     };
     let (mut u, mut v) = (vec![0.0; n * lanes], vec![0.0; n * lanes]);
     let warm = Schedule::new(run_in_grid, schedule.substeps, &[]);

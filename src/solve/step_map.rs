@@ -645,8 +645,8 @@ struct Worker<S> {
     u: Vec<f64>,
     v: Vec<f64>,
     m: Vec<f64>,
-    /// The dense maps to the state at a stride's inner output times, in
-    /// the natural coordinates.
+    /// The dense maps to the state at a stride's inner output times: rows
+    /// in the natural coordinates, columns in the basis.
     inner: Vec<Vec<f64>>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
@@ -876,7 +876,7 @@ fn rows_to_basis(
             true => u[at(i) + c],
             false => v[at(i) + c],
         });
-        let h = &basis.v_inv * g;
+        let h = super::product::product(&basis.v_inv, &g);
         for i in 0..dim {
             let row = match i < per {
                 true => &mut u[at(i)..at(i) + used],
