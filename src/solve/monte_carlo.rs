@@ -120,7 +120,20 @@ impl<P: LaneSource> McSystem<'_, P> {
     }
 }
 
-impl<P: LaneSource> McSystem<'_, P> {
+impl<'a, P: LaneSource> McSystem<'a, P> {
+    fn new(sys: &'a System, profiles: P, offset: f64, vehicle_only: bool) -> Self {
+        let len = sys.n_wheels() * profiles.lanes();
+        McSystem {
+            sys,
+            cfg: std::array::from_fn(|_| sys.new_configuration()),
+            r: std::array::from_fn(|_| vec![0.0; len]),
+            r_dot: std::array::from_fn(|_| vec![0.0; len]),
+            profiles,
+            offset,
+            vehicle_only,
+        }
+    }
+
     /// Integrates from rest over the run-in `warm` (integrator times `0 ..
     /// run_in`, offset to end at `t = 0`). Before `t = 0` every wheel is on
     /// rigid track and the bridge stays at rest, its rows exact zeros: with
@@ -216,18 +229,10 @@ pub fn simulate_profiles<P: LaneSource>(
     let n = sys.n_dofs();
     let run_in_grid = TimeGrid::new(run_in, schedule.grid.step);
     let run_in = run_in_grid.end();
-    let nw = sys.n_wheels();
-    let mut mc = McSystem {
-        sys,
-        cfg: std::array::from_fn(|_| sys.new_configuration()),
-        r: std::array::from_fn(|_| vec![0.0; nw * lanes]),
-        r_dot: std::array::from_fn(|_| vec![0.0; nw * lanes]),
-        profiles,
-        offset: -run_in,
-        // Every wheel is behind the leading one (a validated study's
-        // vehicle, `e_i ≥ 0`), so none reaches the bridge before t = 0.
-        vehicle_only: sys.speed > 0.0 && sys.vehicle.wheelsets.iter().all(|w| w.offset >= 0.0),
-    };
+    // Every wheel is behind the leading one (a validated study's vehicle,
+    // `e_i ≥ 0`), so none reaches the bridge before t = 0.
+    let vehicle_only = sys.speed > 0.0 && sys.vehicle.wheelsets.iter().all(|w| w.offset >= 0.0);
+    let mut mc = McSystem::new(sys, profiles, -run_in, vehicle_only);
     let (mut u, mut v) = (vec![0.0; n * lanes], vec![0.0; n * lanes]);
     let warm = Schedule::new(run_in_grid, schedule.substeps, &[]);
     mc.run_in(&warm, &mut u, &mut v);
@@ -236,7 +241,7 @@ pub fn simulate_profiles<P: LaneSource>(
     let times = schedule.grid.len();
     let mut values = vec![0.0; observables.len() * times * lanes];
     let mut a = vec![0.0; n * lanes];
-    let mut forces = vec![0.0; nw * lanes];
+    let mut forces = vec![0.0; sys.n_wheels() * lanes];
     let mut kernel_scratch = Vec::new();
     let mut row = vec![0.0; lanes];
     march(&mut mc, schedule, lanes, &mut u, &mut v, |k, m, u, v| {
@@ -292,15 +297,8 @@ mod tests {
         let warm = Schedule::new(TimeGrid::new(0.5, 0.001), 1, &[]);
         let lanes = 11;
         let state = |vehicle_only| {
-            let mut mc = McSystem {
-                sys: &sys,
-                cfg: std::array::from_fn(|_| sys.new_configuration()),
-                r: std::array::from_fn(|_| vec![0.0; sys.n_wheels() * lanes]),
-                r_dot: std::array::from_fn(|_| vec![0.0; sys.n_wheels() * lanes]),
-                profiles: (0..lanes).map(|l| Wave(l as f64)).collect::<Vec<_>>(),
-                offset: -warm.grid.end(),
-                vehicle_only,
-            };
+            let profiles: Vec<_> = (0..lanes).map(|l| Wave(l as f64)).collect();
+            let mut mc = McSystem::new(&sys, profiles, -warm.grid.end(), vehicle_only);
             let n = sys.n_dofs() * lanes;
             let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
             mc.run_in(&warm, &mut u, &mut v);

@@ -305,8 +305,6 @@ impl Packed {
 struct StepMap {
     /// Index of the stride's stage-time offsets in [`StepMaps::patterns`].
     pattern: usize,
-    /// Output intervals it covers.
-    intervals: usize,
     map: Packed,
     /// Per output time inside the stride, its output rows from the state
     /// at the stride's start and the stride's inputs.
@@ -322,6 +320,13 @@ fn compose_row(on_state: &[f64], to_n: &[f64], out: &mut [f64]) {
         if c != 0.0 {
             out.iter_mut().zip(src).for_each(|(o, &x)| *o += c * x);
         }
+    }
+}
+
+impl StepMap {
+    /// Output intervals it covers: one more than its inner output times.
+    fn intervals(&self) -> usize {
+        self.inner.len() + 1
     }
 }
 
@@ -489,11 +494,8 @@ impl UnitStages {
 impl StageSource for UnitStages {
     fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
         sys.configure(t, side, &mut self.cfg[k]);
-        let j = self
-            .times
-            .iter()
-            .position(|&s| (s - t).abs() <= self.tol)
-            .expect("every stage time is one of the stride's");
+        let j =
+            stage_index(&self.times, t, self.tol).expect("every stage time is one of the stride's");
         let (lanes, w) = (self.lanes, self.wheels);
         let r = &mut self.r[k];
         r.fill(0.0);
@@ -518,6 +520,11 @@ impl StageSource for UnitStages {
 
 /// Stage times closer than this many output steps are one input.
 const TIME_TOL: f64 = 1e-9;
+
+/// Where `t` is among the stage times `times` (within `tol`).
+fn stage_index(times: &[f64], t: f64, tol: f64) -> Option<usize> {
+    times.iter().position(|&s| (s - t).abs() <= tol)
+}
 
 /// The distinct stage times of a run of substeps (an interval or a
 /// stride), in order.
@@ -1048,46 +1055,43 @@ pub(crate) fn tabulate<S: Tabulable>(
         local: Pool::default(),
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
-    // (the natural one without) into `w.m`, and with `inner`, the maps to
-    // the state at each output time inside them into `w.inner` (rows in
+    // (the natural one without) into `w.m`, and the maps to the state at
+    // each output time inside them into `w.inner` (rows in
     // the natural coordinates, columns in `basis`); returns their columns.
-    let dense_map = |w: &mut Worker<S>,
-                     ivs: std::ops::Range<usize>,
-                     ts: &[f64],
-                     basis: Option<&BlockBasis>,
-                     inner: bool| {
-        let n_cols = states + ts.len() * wheels;
-        let units = 2 * per_block;
-        let lanes = padded(units + ts.len() * wheels);
-        let used = units + ts.len() * wheels;
-        w.system.units().reset(lanes, units, ts);
-        let v = basis.map(|b| &b.v);
-        unit_states_into(dofs, per_block, 1, v, lanes, &mut w.u, &mut w.v);
-        let finish = |u: &mut [f64], v: &mut [f64], m: &mut Vec<f64>| {
-            if let Some(b) = basis {
-                rows_to_basis(b, per_block, n_blocks, lanes, used, u, v);
+    let dense_map =
+        |w: &mut Worker<S>, ivs: std::ops::Range<usize>, ts: &[f64], basis: Option<&BlockBasis>| {
+            let n_cols = states + ts.len() * wheels;
+            let units = 2 * per_block;
+            let lanes = padded(units + ts.len() * wheels);
+            let used = units + ts.len() * wheels;
+            w.system.units().reset(lanes, units, ts);
+            let v = basis.map(|b| &b.v);
+            unit_states_into(dofs, per_block, 1, v, lanes, &mut w.u, &mut w.v);
+            let finish = |u: &mut [f64], v: &mut [f64], m: &mut Vec<f64>| {
+                if let Some(b) = basis {
+                    rows_to_basis(b, per_block, n_blocks, lanes, used, u, v);
+                }
+                shifted_map(u, v, dofs, per_block, lanes, n_cols, m);
+                if let Some(b) = basis {
+                    drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, m);
+                }
+            };
+            w.inner.clear();
+            for (k, n) in ivs.enumerate() {
+                if k > 0 {
+                    // Rows in the natural coordinates, whatever the basis: the
+                    // output rows they meet read only a few of them.
+                    let mut m = Vec::new();
+                    shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, &mut m);
+                    w.inner.push(m);
+                }
+                for &sub in &schedule.intervals[n] {
+                    w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
+                }
             }
-            shifted_map(u, v, dofs, per_block, lanes, n_cols, m);
-            if let Some(b) = basis {
-                drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, m);
-            }
+            finish(&mut w.u, &mut w.v, &mut w.m);
+            n_cols
         };
-        w.inner.clear();
-        for (k, n) in ivs.enumerate() {
-            if k > 0 && inner {
-                // Rows in the natural coordinates, whatever the basis: the
-                // output rows they meet read only a few of them.
-                let mut m = Vec::new();
-                shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, &mut m);
-                w.inner.push(m);
-            }
-            for &sub in &schedule.intervals[n] {
-                w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
-            }
-        }
-        finish(&mut w.u, &mut w.v, &mut w.m);
-        n_cols
-    };
     let basis = match invariant && n_steps > 0 {
         true => {
             let mut w = init();
@@ -1103,7 +1107,7 @@ pub(crate) fn tabulate<S: Tabulable>(
                 .unwrap_or(0);
             let n = strides[first].start;
             let ts = stage_times(&schedule.intervals[n], tol);
-            let n_cols = dense_map(&mut w, n..n + 1, &ts, None, false);
+            let n_cols = dense_map(&mut w, n..n + 1, &ts, None);
             let at = |i, j| {
                 let r = coordinate_row(dofs, per_block, 0, i);
                 w.m[r * n_cols + coordinate_row(dofs, per_block, 0, j)]
@@ -1163,7 +1167,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     };
     let stride_map = |w: &mut Worker<S>, i: usize| {
         let (ivs, ts) = (strides[i].clone(), &times[i]);
-        let n_cols = dense_map(w, ivs.clone(), ts, basis.as_ref(), true);
+        let n_cols = dense_map(w, ivs.clone(), ts, basis.as_ref());
         let groups = components(&w.m, states, n_cols);
         let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
         let map = intern(packed, &mut w.local);
@@ -1176,9 +1180,7 @@ pub(crate) fn tabulate<S: Tabulable>(
             .map(|(n, to_n)| {
                 let o = output_dense(w, n, true);
                 let t = schedule.grid.time(n);
-                let j = ts
-                    .iter()
-                    .position(|&s| (s - t).abs() <= tol)
+                let j = stage_index(ts, t, tol)
                     .expect("an inner output time is a stage time of its stride");
                 let mut m = vec![0.0; output_rows * n_cols];
                 for r in 0..output_rows {
@@ -1195,7 +1197,6 @@ pub(crate) fn tabulate<S: Tabulable>(
             .collect();
         StepMap {
             pattern: pattern_of[i],
-            intervals: strides[i].len(),
             map,
             inner,
         }
@@ -1353,10 +1354,11 @@ impl StepMaps {
                     // The inputs are rewritten before every use, so only the
                     // state rows need to move to the next step's buffer.
                     std::mem::swap(&mut x, &mut y);
-                    for _ in 0..s.intervals {
+                    let intervals = s.intervals();
+                    for _ in 0..intervals {
                         phase.advance();
                     }
-                    n += s.intervals;
+                    n += intervals;
                 }
             },
         );

@@ -88,14 +88,13 @@ impl Grid {
     }
 
     /// `r`, `r'`, `r''` of the sample with phases `phases` at the grid's
-    /// points into `tables[d][m * stride]`.
+    /// points into `tables[d][m]`.
     fn tabulate(
         &self,
         c: &Components,
         phases: &[f64],
         planner: &mut Transforms,
         mut tables: [&mut [f64]; 3],
-        stride: usize,
     ) {
         let Grid {
             start,
@@ -141,9 +140,14 @@ impl Grid {
                         _ => -w * w * a,
                     };
                 }
-                dft.run(&inputs, &mut out[..count], &mut planner.buf);
+                dft.run(
+                    &inputs,
+                    &mut out[..count],
+                    &mut planner.buf,
+                    &mut planner.scratch,
+                );
                 for m in 0..count {
-                    table[(done + m) * stride] = (shifts[m] * out[m]).re;
+                    table[done + m] = (shifts[m] * out[m]).re;
                 }
             }
             done += count;
@@ -192,7 +196,7 @@ impl Profile {
             vec![0.0; g.points],
         ];
         let [r, r1, r2] = &mut tables;
-        g.tabulate(c, phases, planner, [r, r1, r2], 1);
+        g.tabulate(c, phases, planner, [r, r1, r2]);
         let [r, r1, r2] = tables;
         Profile {
             start,
@@ -275,15 +279,26 @@ impl Dft {
         }
     }
 
-    /// `out[p] = X[p]` for `p < out.len()` from the `k` inputs `b`.
-    fn run(&self, b: &[Complex64], out: &mut [Complex64], buf: &mut Vec<Complex64>) {
+    /// `out[p] = X[p]` for `p < out.len()` from the `k` inputs `b`, with
+    /// `buf` and `scratch` as work space.
+    fn run(
+        &self,
+        b: &[Complex64],
+        out: &mut [Complex64],
+        buf: &mut Vec<Complex64>,
+        scratch: &mut Vec<Complex64>,
+    ) {
         let zero = Complex64::new(0.0, 0.0);
+        let mut process = |fft: &Arc<dyn Fft<f64>>, buf: &mut [Complex64]| {
+            scratch.resize(fft.get_inplace_scratch_len(), zero);
+            fft.process_with_scratch(buf, scratch);
+        };
         match self {
             Dft::Plain(fft) => {
                 buf.clear();
                 buf.resize(fft.len(), zero);
                 buf[..b.len()].copy_from_slice(b);
-                fft.process(buf);
+                process(fft, buf);
                 out.copy_from_slice(&buf[..out.len()]);
             }
             Dft::Chirp {
@@ -297,9 +312,9 @@ impl Dft {
                 for ((x, b), c) in buf.iter_mut().zip(b).zip(chirp) {
                     *x = b * c;
                 }
-                forward.process(buf);
+                process(forward, buf);
                 buf.iter_mut().zip(kernel).for_each(|(x, c)| *x *= c);
-                inverse.process(buf);
+                process(inverse, buf);
                 for ((o, x), c) in out.iter_mut().zip(buf.iter()).zip(chirp) {
                     *o = x * c;
                 }
@@ -313,6 +328,9 @@ pub struct Transforms {
     planner: FftPlanner<f64>,
     dfts: Vec<((usize, usize, usize), Arc<Dft>)>,
     buf: Vec<Complex64>,
+    /// The FFTs' scratch, kept between calls (`Fft::process` would
+    /// allocate and zero one per call).
+    scratch: Vec<Complex64>,
 }
 
 impl Default for Transforms {
@@ -321,6 +339,7 @@ impl Default for Transforms {
             planner: FftPlanner::new(),
             dfts: Vec::new(),
             buf: Vec::new(),
+            scratch: Vec::new(),
         }
     }
 }
@@ -373,7 +392,7 @@ impl ProfileBatch {
         {
             for (ph, own) in group.iter().zip(scratch.iter_mut()) {
                 let [r, r1, r2] = own;
-                g.tabulate(c, ph, planner, [r, r1, r2], 1);
+                g.tabulate(c, ph, planner, [r, r1, r2]);
             }
             for (t, table) in tables.iter_mut().enumerate() {
                 for m in 0..g.points {
