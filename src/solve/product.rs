@@ -19,21 +19,70 @@ pub fn product(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     c
 }
 
-/// Column `j` of `c` is `Σ_k a[:, k] b[k, j]`: axpys down `a`'s columns,
-/// contiguous in nalgebra's column-major storage, so they vectorise.
+/// Entry `(i, j)` of `c` is `fma(a[i, k], b[k, j], ·)` over `k` ascending
+/// from zero: register tiles of [`ROWS`] rows × [`COLS`] columns (one load
+/// of `a` serves `COLS` columns), and for the edges the same sum one
+/// column at a time. Every entry's operations are the same either way, so
+/// the tiling does not change the bits.
 #[inline(always)]
 fn columns(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &mut DMatrix<f64>) {
-    let m = a.nrows();
-    let a = a.as_slice();
-    for (j, out) in c.as_mut_slice().chunks_exact_mut(m.max(1)).enumerate() {
-        for (k, col) in a.chunks_exact(m.max(1)).enumerate() {
-            let s = b[(k, j)];
-            for (o, &x) in out.iter_mut().zip(col) {
-                *o = x.mul_add(s, *o);
+    let (m, inner, n) = (a.nrows(), a.ncols(), b.ncols());
+    let (a, b) = (a.as_slice(), b.as_slice());
+    let c = c.as_mut_slice();
+    let (full_rows, full_cols) = (m / ROWS * ROWS, n / COLS * COLS);
+    for j in (0..full_cols).step_by(COLS) {
+        for i in (0..full_rows).step_by(ROWS) {
+            let mut acc = [[0.0; ROWS]; COLS];
+            for k in 0..inner {
+                let col: &[f64; ROWS] = a[k * m + i..][..ROWS].try_into().expect("ROWS entries");
+                for (jj, acc) in acc.iter_mut().enumerate() {
+                    let s = b[(j + jj) * inner + k];
+                    for r in 0..ROWS {
+                        acc[r] = col[r].mul_add(s, acc[r]);
+                    }
+                }
+            }
+            for (jj, acc) in acc.iter().enumerate() {
+                c[(j + jj) * m + i..][..ROWS].copy_from_slice(acc);
             }
         }
     }
+    // The last rows of the tiled columns, then the last columns.
+    for j in 0..full_cols {
+        edge(a, b, c, m, inner, j, full_rows..m);
+    }
+    for j in full_cols..n {
+        edge(a, b, c, m, inner, j, 0..m);
+    }
 }
+
+/// Rows `rows` of column `j` of `c = a·b` (`m` rows, `inner` terms), one
+/// axpy per term. A function rather than a closure so that it is inlined
+/// into the dispatched build (a closure left out of line would be compiled
+/// for the baseline, its `mul_add` a call to the C library).
+#[inline(always)]
+fn edge(
+    a: &[f64],
+    b: &[f64],
+    c: &mut [f64],
+    m: usize,
+    inner: usize,
+    j: usize,
+    rows: std::ops::Range<usize>,
+) {
+    let out = &mut c[j * m..][rows.clone()];
+    for k in 0..inner {
+        let s = b[j * inner + k];
+        for (o, &x) in out.iter_mut().zip(&a[k * m..][rows.clone()]) {
+            *o = x.mul_add(s, *o);
+        }
+    }
+}
+
+/// Rows of a register tile: two AVX2 vectors, one AVX-512 vector.
+const ROWS: usize = 8;
+/// Columns of a register tile.
+const COLS: usize = 4;
 
 #[cfg(test)]
 mod tests {
@@ -50,6 +99,33 @@ mod tests {
             let (ours, theirs) = (product(&a, &b), &a * &b);
             let tol = 1e-14 * (k as f64).max(1.0) * a.norm().max(1.0) * b.norm().max(1.0);
             assert!((ours - theirs).norm() <= tol, "{m}×{k}·{k}×{n}");
+        }
+    }
+
+    /// The plain order of operations the tiles must reproduce.
+    fn axpys(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut c = DMatrix::zeros(a.nrows(), b.ncols());
+        for j in 0..b.ncols() {
+            for k in 0..a.ncols() {
+                for i in 0..a.nrows() {
+                    c[(i, j)] = a[(i, k)].mul_add(b[(k, j)], c[(i, j)]);
+                }
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn tiles_and_edges_sum_in_the_plain_order() {
+        let bits = |x: &DMatrix<f64>| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        // Whole tiles, edges of rows and of columns, and both.
+        for (m, k, n) in [(8, 5, 4), (50, 50, 118), (13, 7, 9), (3, 4, 2), (16, 1, 5)] {
+            let (a, b) = (matrix(m, k, 0.2), matrix(k, n, 0.9));
+            assert_eq!(
+                bits(&product(&a, &b)),
+                bits(&axpys(&a, &b)),
+                "{m}×{k}·{k}×{n}"
+            );
         }
     }
 

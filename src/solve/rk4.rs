@@ -88,20 +88,44 @@ impl Rk4 {
         u: &mut [f64],
         v: &mut [f64],
     ) {
+        self.step_first(sys, s, lanes, lanes, u, v);
+    }
+
+    /// [`Self::step`] of the first `active` lanes only, of rows with stride
+    /// `lanes`: the others are left as they are, which is their value when
+    /// they are at rest and unforced over the substep. Each lane's
+    /// arithmetic is its own, so the active lanes get the same bits.
+    pub fn step_first<S: Staged>(
+        &mut self,
+        sys: &mut S,
+        s: Substep,
+        active: usize,
+        lanes: usize,
+        u: &mut [f64],
+        v: &mut [f64],
+    ) {
         let (t, h) = (s.t, s.h);
         let side = s.side();
         sys.prepare(0, t, side);
         sys.prepare(1, t + 0.5 * h, side);
         sys.prepare(2, t + h, side);
-        self.advance(&*sys, h, lanes, u, v);
+        self.advance(&*sys, h, active.min(lanes), lanes, u, v);
     }
 
     /// [`Self::advance_blocks`] compiled for the widest instruction set the
     /// CPU has ([`crate::simd::widest`]; the same bits on every path).
-    fn advance<S: Staged>(&mut self, sys: &S, h: f64, lanes: usize, u: &mut [f64], v: &mut [f64]) {
+    fn advance<S: Staged>(
+        &mut self,
+        sys: &S,
+        h: f64,
+        active: usize,
+        lanes: usize,
+        u: &mut [f64],
+        v: &mut [f64],
+    ) {
         crate::simd::widest(
             #[inline(always)]
-            || self.advance_blocks(sys, h, lanes, u, v),
+            || self.advance_blocks(sys, h, active, lanes, u, v),
         )
     }
 
@@ -110,11 +134,12 @@ impl Rk4 {
         &mut self,
         sys: &S,
         h: f64,
+        active: usize,
         lanes: usize,
         u: &mut [f64],
         v: &mut [f64],
     ) {
-        per_block!(lanes, |first, W| self
+        per_block!(active, |first, W| self
             .block::<S, W>(sys, first, h, lanes, u, v));
     }
 
@@ -345,14 +370,38 @@ mod tests {
             let mut rk = Rk4::new(1, 0);
             for _ in 0..200 {
                 if dispatched {
-                    rk.advance(&sys, 0.01, lanes, &mut u, &mut v);
+                    rk.advance(&sys, 0.01, lanes, lanes, &mut u, &mut v);
                 } else {
-                    rk.advance_blocks(&sys, 0.01, lanes, &mut u, &mut v);
+                    rk.advance_blocks(&sys, 0.01, lanes, lanes, &mut u, &mut v);
                 }
             }
             u.iter().chain(&v).map(|x| x.to_bits()).collect::<Vec<_>>()
         };
         assert_eq!(run(true), run(false));
+    }
+
+    /// Stepping the first lanes only gives them the bits of a step of all,
+    /// whole blocks and single lanes alike, and leaves the others alone.
+    #[test]
+    fn the_first_lanes_step_as_in_a_step_of_all() {
+        let lanes = 2 * BLOCK + 3;
+        let mut sys = Damped {
+            omega: (0..lanes).map(|l| 1.0 + 0.37 * l as f64).collect(),
+            zeta: 0.1,
+        };
+        let start = |l: usize| (1.0 + l as f64, 0.5 - l as f64);
+        let (u0, v0): (Vec<f64>, Vec<f64>) = (0..lanes).map(start).unzip();
+        let s = Substep { t: 0.0, h: 0.01 };
+        let (mut u, mut v) = (u0.clone(), v0.clone());
+        Rk4::new(1, 0).step(&mut sys, s, lanes, &mut u, &mut v);
+        let active = BLOCK + 2;
+        let (mut uf, mut vf) = (u0.clone(), v0.clone());
+        Rk4::new(1, 0).step_first(&mut sys, s, active, lanes, &mut uf, &mut vf);
+        let bits = |x: &[f64]| x.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&uf[..active]), bits(&u[..active]));
+        assert_eq!(bits(&vf[..active]), bits(&v[..active]));
+        assert_eq!(bits(&uf[active..]), bits(&u0[active..]));
+        assert_eq!(bits(&vf[active..]), bits(&v0[active..]));
     }
 
     #[test]

@@ -114,6 +114,13 @@ impl Pool {
     fn bytes(&self) -> usize {
         self.coef.len() * 8 + self.ops.len() * 4 + self.tiles.len() * 16
     }
+
+    /// Empties the pool, keeping its buffers for the next map.
+    fn clear(&mut self) {
+        self.tiles.clear();
+        self.ops.clear();
+        self.coef.clear();
+    }
 }
 
 /// A [`Pool`] being filled from many maps, each distinct tile once.
@@ -1042,7 +1049,7 @@ pub(crate) fn tabulate<S: Tabulable>(
             .lock()
             .expect("no panic holding the tile pool")
             .intern(packed, local);
-        *local = Pool::default();
+        local.clear();
         p
     };
     let init = || Worker {
@@ -1086,7 +1093,12 @@ pub(crate) fn tabulate<S: Tabulable>(
                     w.inner.push(m);
                 }
                 for &sub in &schedule.intervals[n] {
-                    w.rk.step(w.system.staged(), sub, lanes, &mut w.u, &mut w.v);
+                    // An input lane is at rest until its stage time: the
+                    // substep moves the lanes of the inputs up to its end.
+                    let last = stage_index(ts, sub.t + sub.h, tol)
+                        .expect("every stage time is one of the stride's");
+                    let active = padded(units + (last + 1) * wheels);
+                    w.rk.step_first(w.system.staged(), sub, active, lanes, &mut w.u, &mut w.v);
                 }
             }
             finish(&mut w.u, &mut w.v, &mut w.m);
