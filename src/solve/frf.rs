@@ -8,6 +8,7 @@
 //! time-varying operator, advanced by RK4 on the crossing-aware schedule.
 
 use num_complex::Complex64;
+use std::cell::RefCell;
 use std::f64::consts::PI;
 
 use super::lti::vehicle_on_rigid_track;
@@ -34,6 +35,46 @@ pub struct FrfChunk {
     pub im: Vec<f64>,
 }
 
+thread_local! {
+    /// The buffers of this thread's last dropped chunk. A worker runs chunk
+    /// after chunk of one size; a fresh allocation each time costs more in
+    /// page faults (the allocator hands large blocks back to the kernel)
+    /// than the solve's output writes.
+    static SPARE: RefCell<Vec<Vec<f64>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Largest buffer kept for reuse (values), so that one huge chunk does not
+/// pin its memory for the rest of the run.
+const SPARE_MAX: usize = 1 << 23;
+
+/// `len` zeros, in a spare buffer of this thread when it has one.
+fn zeroed_buffer(len: usize) -> Vec<f64> {
+    let spare = SPARE.try_with(|s| s.borrow_mut().pop()).ok().flatten();
+    match spare {
+        Some(mut v) => {
+            v.clear();
+            v.resize(len, 0.0);
+            v
+        }
+        None => vec![0.0; len],
+    }
+}
+
+impl Drop for FrfChunk {
+    fn drop(&mut self) {
+        let bufs = [std::mem::take(&mut self.re), std::mem::take(&mut self.im)];
+        // Fails only while the thread itself is going away.
+        let _ = SPARE.try_with(|s| {
+            let mut s = s.borrow_mut();
+            for v in bufs {
+                if s.len() < 2 && v.capacity() > 0 && v.capacity() <= SPARE_MAX {
+                    s.push(v);
+                }
+            }
+        });
+    }
+}
+
 impl FrfChunk {
     pub(crate) fn zeros(freqs_hz: &[f64], times: usize, outputs: usize) -> Self {
         let len = outputs * times * freqs_hz.len();
@@ -41,8 +82,8 @@ impl FrfChunk {
             freqs_hz: freqs_hz.to_vec(),
             times,
             outputs,
-            re: vec![0.0; len],
-            im: vec![0.0; len],
+            re: zeroed_buffer(len),
+            im: zeroed_buffer(len),
         }
     }
 
@@ -527,4 +568,30 @@ pub fn solve_exact_with(
         }
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chunk_after_a_dropped_one_gets_its_buffers_back_zeroed() {
+        let f = [1.0, 2.0, 3.0];
+        let mut a = FrfChunk::zeros(&f, 4, 2);
+        a.re.fill(7.0);
+        a.im.fill(-7.0);
+        let (pr, pi) = (a.re.as_ptr(), a.im.as_ptr());
+        drop(a);
+        let b = FrfChunk::zeros(&f, 3, 2);
+        assert_eq!((b.re.len(), b.im.len()), (18, 18));
+        assert!(b.re.iter().chain(&b.im).all(|&x| x == 0.0));
+        let mut reused = [b.re.as_ptr(), b.im.as_ptr()];
+        reused.sort();
+        let mut spare = [pr, pi];
+        spare.sort();
+        assert_eq!(
+            reused, spare,
+            "the same thread reuses the dropped chunk's buffers"
+        );
+    }
 }

@@ -528,7 +528,10 @@ pub fn solve_perturbation(
 /// Sums each output's order terms (`rows`, the layout of
 /// [`Series::terms`]) into `out` at output time `n` and keeps each term's
 /// largest `|o_k|²` in `figures` (the root is taken by
-/// [`PerturbationFigures::finish`]).
+/// [`PerturbationFigures::finish`]). Inlined into the dispatched kernels
+/// that call it, so `mul_add` is the CPU's fused instruction there rather
+/// than a call to libm's `fma` (the same bits either way).
+#[inline(always)]
 fn record(
     rows: &[f64],
     n: usize,

@@ -176,12 +176,14 @@ impl ReadOnly {
         let path = self.result_path(key);
         let bytes =
             fs::read(&path).map_err(|e| Error::io(format!("reading {}", path.display()), e))?;
-        let record = self.state(key);
-        match record {
-            JobState::Done(r) if r.result_sha256 == sha256_hex(&bytes) => {
-                Blob::from_bytes(&bytes).map_err(|message| Error::Corrupt { path, message })
-            }
-            _ => Err(Error::Corrupt {
+        // The bytes read here are the ones hashed: read and hashed once.
+        let agrees = fs::read(self.record_path(key))
+            .ok()
+            .and_then(|text| serde_json::from_slice::<JobRecord>(&text).ok())
+            .is_some_and(|r| r.result_sha256 == sha256_hex(&bytes));
+        match agrees {
+            true => Blob::from_bytes(&bytes).map_err(|message| Error::Corrupt { path, message }),
+            false => Err(Error::Corrupt {
                 path,
                 message: "the job result does not match its record; run again to recompute it"
                     .into(),
