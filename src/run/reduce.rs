@@ -44,6 +44,15 @@ pub(crate) fn array<'a>(blob: &'a Blob, name: &str, key: &str) -> Result<&'a [f6
     })
 }
 
+/// The results of `cp`'s FRF jobs in job order, read (and hash-checked) on
+/// the pool: callers sum them in this order, so the same bits.
+fn frf_results(cp: &CasePlan, jobs: &[Job], reader: &ReadOnly) -> Result<Vec<Blob>> {
+    cp.frf
+        .par_iter()
+        .map(|&ji| reader.load(&jobs[ji].key))
+        .collect()
+}
+
 /// Assembles and writes the result files of `case` into `study_dir/<case id>/`.
 pub fn reduce_case(
     cp: &CasePlan,
@@ -68,13 +77,7 @@ pub fn reduce_case(
     let mut rate = [(); 3].map(|_| vec![0.0; n_out * times]);
     let mut epsd = vec![0.0; n_out * te.len() * nf];
     let mut figures = Vec::new();
-    // Read (and hash-checked) on the pool, summed in job order: the same bits.
-    let blobs: Vec<Blob> = cp
-        .frf
-        .par_iter()
-        .map(|&ji| reader.load(&jobs[ji].key))
-        .collect::<Result<_>>()?;
-    for (&ji, blob) in cp.frf.iter().zip(blobs) {
+    for (&ji, blob) in cp.frf.iter().zip(frf_results(cp, jobs, reader)?) {
         let job = &jobs[ji];
         let crate::plan::JobKind::Frf { range, .. } = &job.kind else {
             unreachable!("frf jobs are FRF chunks")
@@ -241,9 +244,8 @@ pub fn case_bounds(cp: &CasePlan, jobs: &[Job], reader: &ReadOnly) -> Result<Bou
     let mean_blob = reader.load(mean_key)?;
     let mean = array(&mean_blob, "mean", mean_key)?;
     let mut variance = vec![0.0; r.outputs.len() * r.schedule.grid.len()];
-    for &ji in &cp.frf {
+    for (&ji, blob) in cp.frf.iter().zip(frf_results(cp, jobs, reader)?) {
         let key = &jobs[ji].key;
-        let blob = reader.load(key)?;
         for (v, s) in variance.iter_mut().zip(array(&blob, "variance", key)?) {
             *v += s;
         }
