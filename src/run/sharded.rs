@@ -124,7 +124,8 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
             .filter(|&j| !matches!(reader.state(&plan.jobs[j].key), JobState::Done(_)))
             .count();
         if missing == 0 {
-            bounds.insert(o, reduce::case_bounds(cp, &plan.jobs, &reader)?);
+            let b = pool.install(|| reduce::case_bounds(cp, &plan.jobs, &reader))?;
+            bounds.insert(o, b);
         } else {
             waiting.push(format!(
                 "{} batch(es) of case {}/{} wait for {missing} spectral job(s)",

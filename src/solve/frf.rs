@@ -43,9 +43,10 @@ thread_local! {
     static SPARE: RefCell<Vec<Vec<f64>>> = const { RefCell::new(Vec::new()) };
 }
 
-/// Largest buffer kept for reuse (values), so that one huge chunk does not
-/// pin its memory for the rest of the run.
-const SPARE_MAX: usize = 1 << 23;
+/// Largest buffer kept for reuse (values, 32 MB): the chunks of long,
+/// many-output cases are left to the allocator rather than pinned per
+/// worker for the rest of the run.
+const SPARE_MAX: usize = 1 << 22;
 
 /// `len` zeros, in a spare buffer of this thread when it has one.
 fn zeroed_buffer(len: usize) -> Vec<f64> {

@@ -528,9 +528,10 @@ pub fn solve_perturbation(
 /// Sums each output's order terms (`rows`, the layout of
 /// [`Series::terms`]) into `out` at output time `n` and keeps each term's
 /// largest `|o_k|²` in `figures` (the root is taken by
-/// [`PerturbationFigures::finish`]). Inlined into the dispatched kernels
-/// that call it, so `mul_add` is the CPU's fused instruction there rather
-/// than a call to libm's `fma` (the same bits either way).
+/// [`PerturbationFigures::finish`]). Inlined into its callers, so that in
+/// the maps' dispatched stepping (`StepMaps::run`) `mul_add` is the CPU's
+/// fused instruction rather than a call to libm's `fma` (the same bits
+/// either way).
 #[inline(always)]
 fn record(
     rows: &[f64],
@@ -664,9 +665,13 @@ pub fn solve_perturbation_with(
     let mut figures = PerturbationFigures::zeros(order, observables.len(), freqs_hz);
     let mut total = vec![0.0; lanes];
     let (u, v) = initial_state(sys, freqs_hz);
-    maps.run(&HarmonicInput::new(sys, freqs_hz), &u, &v, |n, rows| {
-        record(rows, n, &mut total, &mut out, &mut figures);
-    });
+    maps.run(
+        &HarmonicInput::new(sys, freqs_hz),
+        &u,
+        &v,
+        #[inline(always)]
+        |n, rows| record(rows, n, &mut total, &mut out, &mut figures),
+    );
     figures.finish();
     (out, figures)
 }

@@ -23,9 +23,10 @@ pub fn product(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
 /// from zero: register tiles of [`ROWS`] rows × [`COLS`] columns (one load
 /// of `a` serves `COLS` columns), and for the edges the same sum one
 /// column at a time. Every entry's operations are the same either way, so
-/// the tiling does not change the bits.
+/// the tiling does not change the bits. `c` comes in zero.
 #[inline(always)]
 fn columns(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &mut DMatrix<f64>) {
+    debug_assert!(c.iter().all(|&x| x == 0.0), "the product starts from zero");
     let (m, inner, n) = (a.nrows(), a.ncols(), b.ncols());
     let (a, b) = (a.as_slice(), b.as_slice());
     let c = c.as_mut_slice();

@@ -95,7 +95,7 @@ impl Rk4 {
     /// `lanes`: the others are left as they are, which is their value when
     /// they are at rest and unforced over the substep. Each lane's
     /// arithmetic is its own, so the active lanes get the same bits.
-    pub fn step_first<S: Staged>(
+    pub(crate) fn step_first<S: Staged>(
         &mut self,
         sys: &mut S,
         s: Substep,
