@@ -26,8 +26,10 @@ use crate::study::{Case, LoadedStudy, StudyDoc};
 /// same to rounding only; 7: the maps' inner output rows are composed in a
 /// fixed order of their own, in natural coordinates for the perturbation
 /// series, where nalgebra handed products of more than five rows to
-/// matrixmultiply's run-time chosen kernel: rounding again).
-pub const KEY_FORMAT: u32 = 7;
+/// matrixmultiply's run-time chosen kernel: rounding again; 8: the
+/// perturbation series' maps cover six output intervals instead of four,
+/// rounding again, the exact solve's bits unchanged).
+pub const KEY_FORMAT: u32 = 8;
 
 /// Samples per Monte Carlo batch.
 pub const MC_BATCH: u64 = 64;

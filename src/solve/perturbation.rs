@@ -583,6 +583,10 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
         self.system.block_basis
     }
 
+    fn stride(&self) -> usize {
+        super::step_map::SERIES_STRIDE
+    }
+
     fn units(&mut self) -> &mut UnitStages {
         &mut self.system.stages
     }
@@ -703,8 +707,16 @@ mod tests {
     }
 
     fn series_matches_lanes(case: &str, sys: &System, basis: bool) {
-        let grid = TimeGrid::new(0.35, 0.001);
+        // Past the leading wheel's entry on span 2 (0.5 s): support
+        // crossings inside strides, and a short last stride.
+        let grid = TimeGrid::new(0.52, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let stride = super::super::step_map::SERIES_STRIDE;
+        assert_ne!(grid.steps % stride, 0, "a short last stride");
+        assert!(
+            (0..grid.steps).any(|n| n % stride != 0 && sch.intervals[n].len() > 2),
+            "a crossing inside a stride"
+        );
         let obs = vec![
             Observable::Dof {
                 dof: 0,

@@ -17,7 +17,8 @@
 //! to rounding (the map is the RK4 step, evaluated in another order).
 //!
 //! A map may cover several output intervals as well as one: a stride of
-//! [`STRIDE`] intervals costs the same dense product per lane as a single
+//! [`STRIDE`] intervals ([`SERIES_STRIDE`] for the perturbation series)
+//! costs the same dense product per lane as a single
 //! interval, and only the outputs are needed at the output times inside
 //! it. Those come from the state at the stride's start and the stride's
 //! inputs, through the output rows composed with the map to that time
@@ -306,8 +307,8 @@ impl Packed {
     }
 }
 
-/// The map of one stride of [`STRIDE`] output intervals (fewer at the
-/// end), and the output rows at the output times inside it.
+/// The map of one stride of output intervals ([`Tabulable::stride`], fewer
+/// at the end), and the output rows at the output times inside it.
 #[derive(Debug, Clone, PartialEq)]
 struct StepMap {
     /// Index of the stride's stage-time offsets in [`StepMaps::patterns`].
@@ -337,12 +338,26 @@ impl StepMap {
     }
 }
 
-/// Output intervals per tabulated map. A map over several intervals costs
-/// the same per lane as one (a dense product over the coupled states),
-/// and the output times inside it are read from the state at its start
-/// and its inputs, a few rows each; see BENCHMARKS.md for the measured
-/// choice.
+/// Output intervals per tabulated map of the exact solve. A map over
+/// several intervals costs the same per lane as one (a dense product over
+/// the coupled states), and the output times inside it are read from the
+/// state at its start and its inputs, a few rows each; see BENCHMARKS.md
+/// for the measured choice.
 const STRIDE: usize = 4;
+
+/// Output intervals per tabulated map of the perturbation series: its
+/// state part (dense over every order's states) is a larger share of the
+/// work than the exact solve's, so longer strides pay (measured: 6 against
+/// 4 and 8, BENCHMARKS.md).
+pub(crate) const SERIES_STRIDE: usize = 6;
+
+/// The stride of `method`'s maps.
+fn stride_of(method: Method) -> usize {
+    match method {
+        Method::Exact => STRIDE,
+        Method::Perturbation { .. } => SERIES_STRIDE,
+    }
+}
 
 /// The tabulated maps of one case: per stride of output intervals the state
 /// map and the rows of the output times inside it, and the output rows at
@@ -401,6 +416,10 @@ pub(crate) trait Tabulable {
     /// block diagonal.
     fn invariant_blocks(&self) -> bool {
         false
+    }
+    /// Output intervals per map.
+    fn stride(&self) -> usize {
+        STRIDE
     }
     /// Rows of [`Self::outputs`].
     fn output_rows(&self) -> usize;
@@ -547,14 +566,18 @@ fn stage_times(interval: &[Substep], tol: f64) -> Vec<f64> {
     ts
 }
 
-/// The strides of [`STRIDE`] intervals of `schedule` (the last may be
+/// The strides of `stride` intervals of `schedule` (the last may be
 /// shorter), with the distinct stage times of each.
-fn strides(schedule: &Schedule, tol: f64) -> Vec<(std::ops::Range<usize>, Vec<f64>)> {
+fn strides(
+    schedule: &Schedule,
+    stride: usize,
+    tol: f64,
+) -> Vec<(std::ops::Range<usize>, Vec<f64>)> {
     let n_steps = schedule.intervals.len();
     (0..n_steps)
-        .step_by(STRIDE)
+        .step_by(stride)
         .map(|n| {
-            let r = n..(n + STRIDE).min(n_steps);
+            let r = n..(n + stride).min(n_steps);
             let times = stage_times(&schedule.intervals[r.clone()].concat(), tol);
             (r, times)
         })
@@ -799,7 +822,8 @@ const MAP_BUDGET: f64 = 256e6;
 /// from the model before any work (and so the same in a resumed run, and on
 /// any CPU).
 ///
-/// Per stride of [`STRIDE`] output intervals the exact solve couples `m`
+/// Per stride of output intervals ([`STRIDE`], [`SERIES_STRIDE`] for the
+/// series) the exact solve couples `m`
 /// states (the vehicles' and those of every mode a wheel touches in it): a
 /// dense product of about `m(m + wheels·stage times)` multiply–adds per
 /// lane, plus, at each output time inside the stride, its output rows over
@@ -824,7 +848,7 @@ pub fn tabulation_pays(
     let tol = TIME_TOL * schedule.grid.step;
     let mut touched = vec![false; sys.bridge.n_modes()];
     let (mut dense, mut stored, mut sparse, mut tab_lanes) = (0.0, 0.0, 0.0, 0.0);
-    for (ivs, times) in strides(schedule, tol) {
+    for (ivs, times) in strides(schedule, stride_of(method), tol) {
         let substeps: Vec<Substep> = schedule.intervals[ivs.clone()].concat();
         let inputs = (wheels * times.len()) as f64;
         let stages = substeps.len() as f64 * 4.0;
@@ -1013,6 +1037,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
     let n_blocks = probe.blocks();
     let invariant = probe.invariant_blocks();
+    let stride = probe.stride();
     let mut probe = probe;
     let scratch_rows = probe.staged().scratch_rows();
     drop(probe);
@@ -1021,7 +1046,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     let step = schedule.grid.step;
     let tol = TIME_TOL * step;
     let n_steps = schedule.intervals.len();
-    let (strides, times): (Vec<_>, Vec<_>) = strides(schedule, tol).into_iter().unzip();
+    let (strides, times): (Vec<_>, Vec<_>) = strides(schedule, stride, tol).into_iter().unzip();
     let starts: Vec<f64> = strides
         .iter()
         .map(|r| schedule.grid.time(r.start))
