@@ -109,36 +109,36 @@ impl Rk4 {
         sys.prepare(0, t, side);
         sys.prepare(1, t + 0.5 * h, side);
         sys.prepare(2, t + h, side);
-        self.advance(&*sys, h, active.min(lanes), lanes, u, v);
+        let active = active.min(lanes);
+        self.advance(
+            &*sys,
+            h,
+            Lanes {
+                active,
+                lanes,
+                u,
+                v,
+            },
+        );
     }
 
     /// [`Self::advance_blocks`] compiled for the widest instruction set the
     /// CPU has ([`crate::simd::widest`]; the same bits on every path).
-    fn advance<S: Staged>(
-        &mut self,
-        sys: &S,
-        h: f64,
-        active: usize,
-        lanes: usize,
-        u: &mut [f64],
-        v: &mut [f64],
-    ) {
+    fn advance<S: Staged>(&mut self, sys: &S, h: f64, x: Lanes<'_>) {
         crate::simd::widest(
             #[inline(always)]
-            || self.advance_blocks(sys, h, active, lanes, u, v),
+            || self.advance_blocks(sys, h, x),
         )
     }
 
     #[inline(always)]
-    fn advance_blocks<S: Staged>(
-        &mut self,
-        sys: &S,
-        h: f64,
-        active: usize,
-        lanes: usize,
-        u: &mut [f64],
-        v: &mut [f64],
-    ) {
+    fn advance_blocks<S: Staged>(&mut self, sys: &S, h: f64, x: Lanes<'_>) {
+        let Lanes {
+            active,
+            lanes,
+            u,
+            v,
+        } = x;
         per_block!(active, |first, W| self
             .block::<S, W>(sys, first, h, lanes, u, v));
     }
@@ -218,6 +218,15 @@ impl Rk4 {
         };
         sys.accelerations::<W>(2, first, cur.0, cur.1, W, scratch, &mut finish);
     }
+}
+
+/// The state a substep advances: its first `active` lanes of rows `u[d *
+/// lanes + l]`, `v[d * lanes + l]`.
+struct Lanes<'a> {
+    active: usize,
+    lanes: usize,
+    u: &'a mut [f64],
+    v: &'a mut [f64],
 }
 
 /// Stage 1's update: `k_1 = (v, a)` starts the sums, the argument of
@@ -369,10 +378,15 @@ mod tests {
             let (mut u, mut v) = (vec![1.0; lanes], vec![0.5; lanes]);
             let mut rk = Rk4::new(1, 0);
             for _ in 0..200 {
-                if dispatched {
-                    rk.advance(&sys, 0.01, lanes, lanes, &mut u, &mut v);
-                } else {
-                    rk.advance_blocks(&sys, 0.01, lanes, lanes, &mut u, &mut v);
+                let x = Lanes {
+                    active: lanes,
+                    lanes,
+                    u: &mut u,
+                    v: &mut v,
+                };
+                match dispatched {
+                    true => rk.advance(&sys, 0.01, x),
+                    false => rk.advance_blocks(&sys, 0.01, x),
                 }
             }
             u.iter().chain(&v).map(|x| x.to_bits()).collect::<Vec<_>>()
