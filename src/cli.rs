@@ -58,7 +58,7 @@ pub enum Command {
         #[arg(long, default_value_t = 8)]
         times: usize,
     },
-    /// Draw figures from an output folder's files into DIR/<study>/plots/ (PNG and/or SVG).
+    /// Draw figures from an output folder's files into `DIR/<study>/plots/` (PNG and/or SVG).
     Plot {
         /// The output folder of earlier runs.
         #[arg(default_value = "outputs")]
@@ -70,7 +70,7 @@ pub enum Command {
         #[arg(long, value_delimiter = ',', value_name = "T")]
         times: Vec<f64>,
     },
-    /// Write a self-contained HTML summary per study: DIR/<study>/report.html.
+    /// Write a self-contained HTML summary per study: `DIR/<study>/report.html`.
     Report {
         /// The output folder of earlier runs.
         #[arg(default_value = "outputs")]
@@ -95,7 +95,7 @@ pub struct StudyArgs {
     /// Study files (YAML).
     #[arg(required = true)]
     pub studies: Vec<PathBuf>,
-    /// Output folder; each study writes to DIR/<name>/.
+    /// Output folder; each study writes to `DIR/<name>/`.
     #[arg(long, default_value = "outputs", value_name = "DIR")]
     pub out: PathBuf,
     /// Accept sweeps of more than 10 000 cases.

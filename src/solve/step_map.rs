@@ -17,7 +17,7 @@
 //! to rounding (the map is the RK4 step, evaluated in another order).
 //!
 //! A map may cover several output intervals as well as one: a stride of
-//! [`STRIDE`] intervals ([`SERIES_STRIDE`] for the perturbation series)
+//! `STRIDE` intervals (`SERIES_STRIDE` for the perturbation series)
 //! costs the same dense product per lane as a single
 //! interval, and only the outputs are needed at the output times inside
 //! it. Those come from the state at the stride's start and the stride's
@@ -822,7 +822,7 @@ const MAP_BUDGET: f64 = 256e6;
 /// from the model before any work (and so the same in a resumed run, and on
 /// any CPU).
 ///
-/// Per stride of output intervals ([`STRIDE`], [`SERIES_STRIDE`] for the
+/// Per stride of output intervals (`STRIDE`, `SERIES_STRIDE` for the
 /// series) the exact solve couples `m`
 /// states (the vehicles' and those of every mode a wheel touches in it): a
 /// dense product of about `m(m + wheels·stage times)` multiply–adds per
