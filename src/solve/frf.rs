@@ -11,12 +11,13 @@ use num_complex::Complex64;
 use std::cell::RefCell;
 use std::f64::consts::PI;
 
+use super::Method;
 use super::lti::vehicle_on_rigid_track;
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
 use super::step_map::{
-    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, stride_of, tabulate, zeroed,
 };
 use crate::model::operator::{RowSink, Rows};
 use crate::model::{Configuration, Excitation, Observable, System};
@@ -548,7 +549,7 @@ pub fn exact_maps(
         };
         UnitSystem::new(sys, system, observables, Vec::new())
     };
-    tabulate(sys, schedule, make, parallel)
+    tabulate(sys, schedule, make, stride_of(Method::Exact), parallel)
 }
 
 /// [`solve_exact`] through the tabulated maps of [`exact_maps`] (the same

@@ -18,12 +18,13 @@
 
 use nalgebra::DMatrix;
 
+use super::Method;
 use super::frf::{FrfChunk, HarmonicStages, StageSource, initial_state};
 use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
 use super::step_map::{
-    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, stride_of, tabulate, zeroed,
 };
 use crate::model::operator::RowSink;
 use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
@@ -583,10 +584,6 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
         self.system.block_basis
     }
 
-    fn stride(&self) -> usize {
-        super::step_map::SERIES_STRIDE
-    }
-
     fn units(&mut self) -> &mut UnitStages {
         &mut self.system.stages
     }
@@ -651,7 +648,8 @@ fn series_maps(
         let scratch = vec![0.0; series.scratch_rows() * BLOCK];
         UnitSystem::new(sys, series, observables, scratch)
     };
-    tabulate(sys, schedule, make, parallel)
+    let stride = stride_of(Method::Perturbation { order });
+    tabulate(sys, schedule, make, stride, parallel)
 }
 
 /// [`solve_perturbation`] through the maps of [`perturbation_maps`] (the
@@ -711,7 +709,7 @@ mod tests {
         // crossings inside strides, and a short last stride.
         let grid = TimeGrid::new(0.52, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        let stride = super::super::step_map::SERIES_STRIDE;
+        let stride = stride_of(Method::Perturbation { order: 2 });
         assert_ne!(grid.steps % stride, 0, "a short last stride");
         assert!(
             (0..grid.steps).any(|n| n % stride != 0 && sch.intervals[n].len() > 2),

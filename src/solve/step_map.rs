@@ -307,8 +307,8 @@ impl Packed {
     }
 }
 
-/// The map of one stride of output intervals ([`Tabulable::stride`], fewer
-/// at the end), and the output rows at the output times inside it.
+/// The map of one stride of output intervals ([`stride_of`] its method,
+/// fewer at the end), and the output rows at the output times inside it.
 #[derive(Debug, Clone, PartialEq)]
 struct StepMap {
     /// Index of the stride's stage-time offsets in [`StepMaps::patterns`].
@@ -349,10 +349,11 @@ const STRIDE: usize = 4;
 /// state part (dense over every order's states) is a larger share of the
 /// work than the exact solve's, so longer strides pay (measured: 6 against
 /// 4 and 8, BENCHMARKS.md).
-pub(crate) const SERIES_STRIDE: usize = 6;
+const SERIES_STRIDE: usize = 6;
 
-/// The stride of `method`'s maps.
-fn stride_of(method: Method) -> usize {
+/// The stride of `method`'s maps: what [`tabulate`] builds them with and
+/// [`tabulation_pays`] costs them at.
+pub(crate) fn stride_of(method: Method) -> usize {
     match method {
         Method::Exact => STRIDE,
         Method::Perturbation { .. } => SERIES_STRIDE,
@@ -416,10 +417,6 @@ pub(crate) trait Tabulable {
     /// block diagonal.
     fn invariant_blocks(&self) -> bool {
         false
-    }
-    /// Output intervals per map.
-    fn stride(&self) -> usize {
-        STRIDE
     }
     /// Rows of [`Self::outputs`].
     fn output_rows(&self) -> usize;
@@ -683,7 +680,8 @@ struct Worker<S> {
     v: Vec<f64>,
     m: Vec<f64>,
     /// The dense maps to the state at a stride's inner output times: rows
-    /// in the natural coordinates, columns in the basis.
+    /// in the natural coordinates, columns in the basis. Kept between
+    /// strides; the first `intervals − 1` are the current stride's.
     inner: Vec<Vec<f64>>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
@@ -1025,19 +1023,20 @@ fn spread<W, T: Send>(
 }
 
 /// Tabulates the step and output maps of `system` (made by `make`, one per
-/// worker) over `schedule`; with `parallel`, on as many threads as the
+/// worker) over `schedule`, in strides of `stride` output intervals
+/// ([`stride_of`] the method); with `parallel`, on as many threads as the
 /// current rayon pool has.
 pub(crate) fn tabulate<S: Tabulable>(
     sys: &System,
     schedule: &Schedule,
     make: impl Fn() -> S + Sync,
+    stride: usize,
     parallel: bool,
 ) -> StepMaps {
     let probe = make();
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
     let n_blocks = probe.blocks();
     let invariant = probe.invariant_blocks();
-    let stride = probe.stride();
     let mut probe = probe;
     let scratch_rows = probe.staged().scratch_rows();
     drop(probe);
@@ -1108,14 +1107,22 @@ pub(crate) fn tabulate<S: Tabulable>(
                     drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, m);
                 }
             };
-            w.inner.clear();
             for (k, n) in ivs.enumerate() {
                 if k > 0 {
                     // Rows in the natural coordinates, whatever the basis: the
                     // output rows they meet read only a few of them.
-                    let mut m = Vec::new();
-                    shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, &mut m);
-                    w.inner.push(m);
+                    if w.inner.len() < k {
+                        w.inner.push(Vec::new());
+                    }
+                    shifted_map(
+                        &w.u,
+                        &w.v,
+                        dofs,
+                        per_block,
+                        lanes,
+                        n_cols,
+                        &mut w.inner[k - 1],
+                    );
                 }
                 for &sub in &schedule.intervals[n] {
                     // An input lane is at rest until its stage time: the
@@ -1211,9 +1218,9 @@ pub(crate) fn tabulate<S: Tabulable>(
         // Output time n inside the stride, from the state at its start and
         // the stride's inputs: its rows times the map to the state at t_n,
         // and its track input the stride's input at t_n.
-        let inner = std::mem::take(&mut w.inner);
+        let to_inner = std::mem::take(&mut w.inner);
         let inner = (ivs.start + 1..ivs.end)
-            .zip(inner)
+            .zip(&to_inner)
             .map(|(n, to_n)| {
                 let o = output_dense(w, n, true);
                 let t = schedule.grid.time(n);
@@ -1222,7 +1229,7 @@ pub(crate) fn tabulate<S: Tabulable>(
                 let mut m = vec![0.0; output_rows * n_cols];
                 for r in 0..output_rows {
                     let row = &mut m[r * n_cols..(r + 1) * n_cols];
-                    compose_row(&o[r * out_cols..][..states], &to_n, row);
+                    compose_row(&o[r * out_cols..][..states], to_n, row);
                     for k in 0..wheels {
                         row[states + j * wheels + k] += o[r * out_cols + states + k];
                     }
@@ -1232,6 +1239,7 @@ pub(crate) fn tabulate<S: Tabulable>(
                 intern(packed, &mut w.local)
             })
             .collect();
+        w.inner = to_inner;
         StepMap {
             pattern: pattern_of[i],
             map,

@@ -151,14 +151,18 @@ impl ReadOnly {
         self.jobs.join(format!("{key}.bin"))
     }
 
+    /// Job `key`'s record, `None` when it has none.
+    fn record(&self, key: &str) -> Option<serde_json::Result<JobRecord>> {
+        let text = fs::read(self.record_path(key)).ok()?;
+        Some(serde_json::from_slice(&text))
+    }
+
     /// Whether job `key` is done, verifying its result's hash.
     pub fn state(&self, key: &str) -> JobState {
-        let Ok(text) = fs::read(self.record_path(key)) else {
-            return JobState::Missing;
-        };
-        let record: JobRecord = match serde_json::from_slice(&text) {
-            Ok(r) => r,
-            Err(e) => return JobState::Corrupt(format!("its record is unreadable ({e})")),
+        let record = match self.record(key) {
+            None => return JobState::Missing,
+            Some(Ok(r)) => r,
+            Some(Err(e)) => return JobState::Corrupt(format!("its record is unreadable ({e})")),
         };
         match fs::read(self.result_path(key)) {
             Err(_) => JobState::Corrupt("its result file is missing".into()),
@@ -177,9 +181,9 @@ impl ReadOnly {
         let bytes =
             fs::read(&path).map_err(|e| Error::io(format!("reading {}", path.display()), e))?;
         // The bytes read here are the ones hashed: read and hashed once.
-        let agrees = fs::read(self.record_path(key))
-            .ok()
-            .and_then(|text| serde_json::from_slice::<JobRecord>(&text).ok())
+        let agrees = self
+            .record(key)
+            .and_then(|r| r.ok())
             .is_some_and(|r| r.result_sha256 == sha256_hex(&bytes));
         match agrees {
             true => Blob::from_bytes(&bytes).map_err(|message| Error::Corrupt { path, message }),
