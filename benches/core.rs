@@ -36,6 +36,11 @@ fn paper() -> ResolvedCase {
     resolve(&paper_doc())
 }
 
+/// The top of the case's band: what its maps are tabulated for.
+fn top(r: &ResolvedCase) -> f64 {
+    vbi_study::solve::step_map::band_top(&r.freqs.hz)
+}
+
 fn sd(r: &ResolvedCase, method: Method) -> f64 {
     let spec = r.spectrum;
     let s = spectral_sd(
@@ -93,7 +98,7 @@ fn paper_exact_lanes(b: Bencher) {
 fn paper_exact_tabulation(b: Bencher) {
     let r = paper();
     let obs = r.observables();
-    b.bench(|| vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, true).work());
+    b.bench(|| vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, top(&r), true).work());
 }
 
 /// The exact solve's frequency chunks through tabulated maps (2 threads),
@@ -103,7 +108,7 @@ fn paper_exact_stepping(b: Bencher, chunk: usize) {
     use rayon::prelude::*;
     let r = paper();
     let obs = r.observables();
-    let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, true);
+    let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, top(&r), true);
     eprintln!(
         "paper maps: {} multiply-adds per lane, {:.1} MB",
         maps.work(),
@@ -132,7 +137,9 @@ fn paper_perturbation_2(b: Bencher) {
 fn paper_perturbation_2_tabulation(b: Bencher) {
     let r = paper();
     let obs = r.observables();
-    b.bench(|| vbi_study::solve::perturbation_maps(&r.system, &r.schedule, &obs, 2, true).work());
+    b.bench(|| {
+        vbi_study::solve::perturbation_maps(&r.system, &r.schedule, &obs, 2, top(&r), true).work()
+    });
 }
 
 /// Perturbation order 2's frequency chunks through tabulated maps (2
@@ -142,7 +149,7 @@ fn paper_perturbation_2_stepping(b: Bencher) {
     use rayon::prelude::*;
     let r = paper();
     let obs = r.observables();
-    let maps = vbi_study::solve::perturbation_maps(&r.system, &r.schedule, &obs, 2, true);
+    let maps = vbi_study::solve::perturbation_maps(&r.system, &r.schedule, &obs, 2, top(&r), true);
     eprintln!(
         "perturbation maps: {} multiply-adds per lane, {:.1} MB",
         maps.work(),
@@ -409,7 +416,7 @@ fn maps_16_frequencies(b: Bencher) {
     let r = paper();
     let obs = vec![r.observables()[1].clone()];
     let f = &r.freqs.hz[..BASELINE_FREQS];
-    let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, false);
+    let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, top(&r), false);
     let (chunk, _) = solve_chunk(&r.system, &r.schedule, f, &obs, Method::Exact, Some(&maps));
     assert_matches_baseline(&r, &chunk, f);
     b.bench(|| {
@@ -474,7 +481,7 @@ fn scale_vehicles(b: Bencher, vehicles: u32) {
         vbi_study::solve::tabulation_pays(
             &r.system,
             &r.schedule,
-            r.freqs.len(),
+            &r.freqs.hz,
             r.observables().len(),
             Method::Exact
         )
@@ -498,7 +505,7 @@ fn scale_vehicles_maps(b: Bencher, vehicles: u32) {
     let r = train_case(vehicles);
     let obs = r.observables();
     b.bench(|| {
-        let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, true);
+        let maps = vbi_study::solve::exact_maps(&r.system, &r.schedule, &obs, top(&r), true);
         r.freqs
             .chunks(vbi_study::plan::FRF_CHUNK)
             .into_par_iter()

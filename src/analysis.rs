@@ -39,7 +39,7 @@ pub fn spectral_sd(
     psd_per_hz: impl Fn(f64) -> f64 + Sync,
     chunk: usize,
 ) -> Spectral {
-    let maps = maps_for(sys, schedule, observables, method, freqs.len(), true);
+    let maps = maps_for(sys, schedule, observables, method, &freqs.hz, true);
     let parts: Vec<(Vec<f64>, Option<PerturbationFigures>)> = freqs
         .chunks(chunk)
         .into_par_iter()

@@ -28,8 +28,12 @@ use crate::study::{Case, LoadedStudy, StudyDoc};
 /// series, where nalgebra handed products of more than five rows to
 /// matrixmultiply's run-time chosen kernel: rounding again; 8: the
 /// perturbation series' maps cover six output intervals instead of four,
-/// rounding again, the exact solve's bits unchanged).
-pub const KEY_FORMAT: u32 = 8;
+/// rounding again, the exact solve's bits unchanged; 9: the maps carry the
+/// track input at a stride's Chebyshev nodes instead of its stage times
+/// and are composed from pieces of strides of 16 (exact) and 12 (series)
+/// intervals: the same results to within 1e-13 of their peaks, rounding
+/// again).
+pub const KEY_FORMAT: u32 = 9;
 
 /// Samples per Monte Carlo batch.
 pub const MC_BATCH: u64 = 64;

@@ -536,7 +536,7 @@ impl<'a> Executor<'a> {
                         &r.schedule,
                         &r.observables(),
                         r.method,
-                        r.freqs.len(),
+                        &r.freqs.hz,
                         true,
                     )
                 })

@@ -17,7 +17,8 @@ use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
 use super::step_map::{
-    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, stride_of, tabulate, zeroed,
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, piece_of, stride_of, tabulate,
+    zeroed,
 };
 use crate::model::operator::{RowSink, Rows};
 use crate::model::{Configuration, Excitation, Observable, System};
@@ -540,6 +541,7 @@ pub fn exact_maps(
     sys: &System,
     schedule: &Schedule,
     observables: &[Observable],
+    max_hz: f64,
     parallel: bool,
 ) -> StepMaps {
     let make = || {
@@ -549,7 +551,16 @@ pub fn exact_maps(
         };
         UnitSystem::new(sys, system, observables, Vec::new())
     };
-    tabulate(sys, schedule, make, stride_of(Method::Exact), parallel)
+    let method = Method::Exact;
+    tabulate(
+        sys,
+        schedule,
+        make,
+        stride_of(method),
+        piece_of(method),
+        max_hz,
+        parallel,
+    )
 }
 
 /// [`solve_exact`] through the tabulated maps of [`exact_maps`] (the same

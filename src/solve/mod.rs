@@ -8,6 +8,7 @@ pub mod lti;
 pub mod mean;
 pub mod monte_carlo;
 pub mod moving_force;
+pub mod nodes;
 pub mod perturbation;
 pub mod product;
 pub mod rk4;
@@ -84,24 +85,25 @@ pub fn solve_chunk(
     }
 }
 
-/// The step maps `method` takes on this case of `freqs` frequencies, when
-/// it takes any ([`tabulation_pays`]); with `parallel`, tabulated on as
-/// many threads as the current rayon pool has.
+/// The step maps `method` takes on this case of the frequencies
+/// `freqs_hz`, when it takes any ([`tabulation_pays`]); with `parallel`,
+/// tabulated on as many threads as the current rayon pool has.
 pub fn maps_for(
     sys: &crate::model::System,
     schedule: &Schedule,
     observables: &[crate::model::Observable],
     method: Method,
-    freqs: usize,
+    freqs_hz: &[f64],
     parallel: bool,
 ) -> Option<StepMaps> {
-    if !tabulation_pays(sys, schedule, freqs, observables.len(), method) {
+    if !tabulation_pays(sys, schedule, freqs_hz, observables.len(), method) {
         return None;
     }
+    let max_hz = step_map::band_top(freqs_hz);
     Some(match method {
-        Method::Exact => exact_maps(sys, schedule, observables, parallel),
+        Method::Exact => exact_maps(sys, schedule, observables, max_hz, parallel),
         Method::Perturbation { order } => {
-            perturbation_maps(sys, schedule, observables, order, parallel)
+            perturbation_maps(sys, schedule, observables, order, max_hz, parallel)
         }
     })
 }

@@ -24,7 +24,8 @@ use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
 use super::step_map::{
-    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, stride_of, tabulate, zeroed,
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, piece_of, stride_of, tabulate,
+    zeroed,
 };
 use crate::model::operator::RowSink;
 use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
@@ -621,9 +622,10 @@ pub fn perturbation_maps(
     schedule: &Schedule,
     observables: &[Observable],
     order: usize,
+    max_hz: f64,
     parallel: bool,
 ) -> StepMaps {
-    series_maps(sys, schedule, observables, order, parallel, true)
+    series_maps(sys, schedule, observables, order, max_hz, parallel, true)
 }
 
 /// [`perturbation_maps`], in a block basis of the averaged system when
@@ -633,6 +635,7 @@ fn series_maps(
     schedule: &Schedule,
     observables: &[Observable],
     order: usize,
+    max_hz: f64,
     parallel: bool,
     block_basis: bool,
 ) -> StepMaps {
@@ -648,8 +651,9 @@ fn series_maps(
         let scratch = vec![0.0; series.scratch_rows() * BLOCK];
         UnitSystem::new(sys, series, observables, scratch)
     };
-    let stride = stride_of(Method::Perturbation { order });
-    tabulate(sys, schedule, make, stride, parallel)
+    let method = Method::Perturbation { order };
+    let (stride, piece) = (stride_of(method), piece_of(method));
+    tabulate(sys, schedule, make, stride, piece, max_hz, parallel)
 }
 
 /// [`solve_perturbation`] through the maps of [`perturbation_maps`] (the
@@ -725,7 +729,7 @@ mod tests {
         ];
         let freqs: Vec<f64> = (0..5).map(|j| 1.1 + 11.3 * j as f64).collect();
         let (lane, lane_figs) = solve_perturbation(sys, &sch, &freqs, &obs, 2);
-        let maps = series_maps(sys, &sch, &obs, 2, true, basis);
+        let maps = series_maps(sys, &sch, &obs, 2, freqs[freqs.len() - 1], true, basis);
         assert_eq!(maps.in_block_basis(), basis, "{case}");
         let (tab, tab_figs) = solve_perturbation_with(&maps, sys, &freqs, &obs, 2, grid.len());
         // Per output: the peaks differ by orders of magnitude between outputs.

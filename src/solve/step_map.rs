@@ -28,6 +28,16 @@
 //! `k_c r_i + c_c ṙ_i = k_c (1 + jω c_c/k_c) r_i` for a track wave, so one
 //! input per wheel and stage time suffices: the response to `r_i = 1`,
 //! `ṙ_i = 0`, driven by `p_i = (1 + jω c_c/k_c) r_i` (`HarmonicInput`).
+//! Over a stride that input is `p_i(t_n) e^{jωτ}` for every frequency, so
+//! the stage-time columns fold onto the input at a few Chebyshev nodes of
+//! the stride ([`super::nodes`]), to within `1e-15` of the input up to
+//! the top of the band the maps are tabulated for: 21 nodes instead of 65
+//! stage times per wheel over the exact solve's 16 ms strides at 60 Hz.
+//!
+//! RK4 tabulates a stride in pieces of a few intervals (its lanes are one
+//! per wheel and stage time of a piece), whose maps, folded onto the
+//! stride's nodes, are composed: `[Φ | Γ]_{n→n+2p} = Φ_{p} [Φ | Γ]_{n→n+p}
+//! + [0 | Γ_p]`, and likewise the output rows at the output times inside.
 //!
 //! The maps' sparsity is found, not assumed: the states are grouped into
 //! the connected components of each map's nonzero pattern (a span with no
@@ -42,6 +52,7 @@ use std::f64::consts::PI;
 use super::Method;
 use super::block_basis::BlockBasis;
 use super::frf::StageSource;
+use super::nodes;
 use super::rk4::{Rk4, Staged};
 use super::schedule::{Schedule, Substep};
 use crate::model::operator::{BLOCK, per_block, row_mut};
@@ -338,18 +349,56 @@ impl StepMap {
     }
 }
 
-/// Output intervals per tabulated map of the exact solve. A map over
-/// several intervals costs the same per lane as one (a dense product over
-/// the coupled states), and the output times inside it are read from the
-/// state at its start and its inputs, a few rows each; see BENCHMARKS.md
-/// for the measured choice.
-const STRIDE: usize = 4;
+/// `next · acc` for maps of `cols` columns, states first: `next`'s
+/// `rows × cols` from the state and inputs at a piece's start, `acc`'s
+/// `states × cols` from the stride's start to that piece's start, both
+/// over the stride's input columns. Row by row, `next`'s nonzeros in
+/// ascending order, plain products and sums (the same bits on every CPU;
+/// the maps are sparse where spans carry no wheel).
+fn chain(next: &[f64], acc: &[f64], rows: usize, states: usize, cols: usize) -> Vec<f64> {
+    let mut out = vec![0.0; rows * cols];
+    for (dst, src) in out
+        .chunks_exact_mut(cols)
+        .zip(next.chunks_exact(cols))
+        .take(rows)
+    {
+        for (&c, a) in src[..states].iter().zip(acc.chunks_exact(cols)) {
+            if c != 0.0 {
+                dst.iter_mut().zip(a).for_each(|(d, &x)| *d += c * x);
+            }
+        }
+        for (d, &g) in dst[states..].iter_mut().zip(&src[states..]) {
+            *d += g;
+        }
+    }
+    out
+}
 
-/// Output intervals per tabulated map of the perturbation series: its
-/// state part (dense over every order's states) is a larger share of the
-/// work than the exact solve's, so longer strides pay (measured: 6 against
-/// 4 and 8, BENCHMARKS.md).
-const SERIES_STRIDE: usize = 6;
+/// Output intervals per tabulated map of the exact solve. A map over
+/// several intervals costs the same state product per lane as one, its
+/// inputs are the stride's Chebyshev nodes (`super::nodes`: 21 at the
+/// paper's 60 Hz over 16 ms, against 65 stage times), and the output times
+/// inside it are read from the state at its start and those inputs, a few
+/// rows each. Measured on the paper case (BENCHMARKS.md, session 10):
+/// 4 / 8 / 12 / 16 / 20 / 24 / 32 intervals took 446 / 401 / 362 / 347 /
+/// 340 / 373 / 396 ms; the inner output rows, which read every node,
+/// outgrow the saved state products past 20.
+const STRIDE: usize = 16;
+
+/// Output intervals the exact solve's tabulation runs through RK4 at a
+/// time: a stride's map is composed from its pieces' (`chain`), so that
+/// the tabulation's lanes (one per wheel and stage time of a piece) do not
+/// grow with the stride.
+const PIECE: usize = 4;
+
+/// Output intervals per tabulated map of the perturbation series, and per
+/// piece of it tabulated by RK4 (see `STRIDE`, `PIECE`). Its state part
+/// (dense over every order's states) is a larger share of the work, and
+/// composing its pieces costs more (measured, order 2, whole solve: 6 / 6
+/// 2.17 s, 12 / 6 2.02 s, 12 / 4 2.04 s, 16 / 8 2.05 s, 18 / 6 2.04 s,
+/// 24 / 6 2.13 s).
+const SERIES_STRIDE: usize = 12;
+const SERIES_PIECE: usize = 6;
 
 /// The stride of `method`'s maps: what [`tabulate`] builds them with and
 /// [`tabulation_pays`] costs them at.
@@ -357,6 +406,14 @@ pub(crate) fn stride_of(method: Method) -> usize {
     match method {
         Method::Exact => STRIDE,
         Method::Perturbation { .. } => SERIES_STRIDE,
+    }
+}
+
+/// Output intervals `method`'s tabulation runs through RK4 at a time.
+pub(crate) fn piece_of(method: Method) -> usize {
+    match method {
+        Method::Exact => PIECE,
+        Method::Perturbation { .. } => SERIES_PIECE,
     }
 }
 
@@ -389,6 +446,9 @@ pub struct StepMaps {
     /// The tiles of every map.
     pool: Pool,
     step: f64,
+    /// The highest angular frequency the strides' input nodes carry
+    /// ([`super::nodes`]).
+    max_omega: f64,
 }
 
 /// A harmonic-input system whose maps [`tabulate`] can tabulate: a
@@ -679,6 +739,8 @@ struct Worker<S> {
     u: Vec<f64>,
     v: Vec<f64>,
     m: Vec<f64>,
+    /// `m` with its inputs folded onto the stride's nodes.
+    folded: Vec<f64>,
     /// The dense maps to the state at a stride's inner output times: rows
     /// in the natural coordinates, columns in the basis. Kept between
     /// strides; the first `intervals − 1` are the current stride's.
@@ -815,40 +877,57 @@ const TABULATION_OVERHEAD: f64 = 1.5;
 /// The most memory the maps of one case may take (bytes).
 const MAP_BUDGET: f64 = 256e6;
 
-/// Whether the solve of `sys` over `schedule` for `freqs` frequencies and
-/// `outputs` outputs by `method` runs through tabulated step maps, decided
-/// from the model before any work (and so the same in a resumed run, and on
-/// any CPU).
+/// Whether the solve of `sys` over `schedule` for the frequencies
+/// `freqs_hz` and `outputs` outputs by `method` runs through tabulated step
+/// maps, decided from the model before any work (and so the same in a
+/// resumed run, and on any CPU).
 ///
 /// Per stride of output intervals (`STRIDE`, `SERIES_STRIDE` for the
 /// series) the exact solve couples `m`
 /// states (the vehicles' and those of every mode a wheel touches in it): a
-/// dense product of about `m(m + wheels·stage times)` multiply–adds per
-/// lane, plus, at each output time inside the stride, its output rows over
-/// the state and (on average) half the stride's inputs; against about `10·n`
-/// per RK4 stage for the sparse operator of `n` DOFs. The perturbation
+/// dense product of about `m(m + inputs)` multiply–adds per lane, the
+/// inputs being `wheels` times the stride's nodes or stage times,
+/// whichever are fewer ([`super::nodes`]); plus, at each output time inside
+/// the stride, its output rows over the state and the inputs (all the
+/// nodes, or on average half the stage times); against about `10·n` per
+/// RK4 stage for the sparse operator of `n` DOFs. The perturbation
 /// series of order `K` couples every state through `C̄, K̄`: its maps are
 /// block lower-triangular over the `K + 1` orders, about `(2n)²(K+1)(K+2)/2`
 /// plus the inputs and the inner output rows (every order's), against about
 /// `20·n` per order and stage. Tabulating costs one RK4 solve of about
-/// `2n + wheels·stage times` lanes (the orders' blocks are shifted copies
-/// of order 0's), so the maps need enough frequencies to share it.
+/// `2n + wheels·stage times of a piece` lanes (the orders' blocks are
+/// shifted copies of order 0's), so the maps need enough frequencies to
+/// share it.
 pub fn tabulation_pays(
     sys: &System,
     schedule: &Schedule,
-    freqs: usize,
+    freqs_hz: &[f64],
     outputs: usize,
     method: Method,
 ) -> bool {
+    let freqs = freqs_hz.len();
+    let max_omega = 2.0 * PI * band_top(freqs_hz);
     let n = sys.n_dofs();
     let nv = sys.vehicle.n_dofs();
     let wheels = sys.n_wheels();
     let tol = TIME_TOL * schedule.grid.step;
     let mut touched = vec![false; sys.bridge.n_modes()];
     let (mut dense, mut stored, mut sparse, mut tab_lanes) = (0.0, 0.0, 0.0, 0.0);
+    let piece = piece_of(method);
     for (ivs, times) in strides(schedule, stride_of(method), tol) {
         let substeps: Vec<Substep> = schedule.intervals[ivs.clone()].concat();
-        let inputs = (wheels * times.len()) as f64;
+        let d = schedule.grid.time(ivs.end) - schedule.grid.time(ivs.start);
+        let stage_inputs = (wheels * times.len()) as f64;
+        let first = ivs.start..(ivs.start + piece).min(ivs.end);
+        let piece_inputs =
+            (wheels * stage_times(&schedule.intervals[first].concat(), tol).len()) as f64;
+        let n_nodes = nodes::needed(max_omega, d);
+        // Folded onto nodes, the inputs are fewer, but an inner output time
+        // reads all of them instead of (on average) half.
+        let (inputs, inner_inputs) = match n_nodes < times.len() {
+            true => ((wheels * n_nodes) as f64, (wheels * n_nodes) as f64),
+            false => (stage_inputs, stage_inputs / 2.0),
+        };
         let stages = substeps.len() as f64 * 4.0;
         let inner = (ivs.len() - 1) as f64;
         match method {
@@ -867,18 +946,18 @@ pub fn tabulation_pays(
                 let m = 2.0 * (nv + coupled) as f64;
                 dense += m * (m + inputs)
                     + 4.0 * (touched.len() - coupled) as f64
-                    + inner * outputs as f64 * (m + inputs / 2.0);
+                    + inner * outputs as f64 * (m + inner_inputs);
                 sparse += stages * 10.0 * n as f64;
-                tab_lanes = f64::max(tab_lanes, 2.0 * n as f64 + inputs);
+                tab_lanes = f64::max(tab_lanes, 2.0 * n as f64 + piece_inputs);
             }
             Method::Perturbation { order } => {
                 let (m, k) = (2.0 * n as f64, (order + 1) as f64);
-                let inner_rows = inner * outputs as f64 * k * (k * m + inputs / 2.0);
+                let inner_rows = inner * outputs as f64 * k * (k * m + inner_inputs);
                 dense += m * m * k * (k + 1.0) / 2.0 + k * m * inputs + inner_rows;
                 // The order-to-same-order blocks are shared by the strides.
                 stored += m * m * k * (k - 1.0) / 2.0 + k * m * inputs + inner_rows;
                 sparse += stages * k * 20.0 * n as f64;
-                tab_lanes = f64::max(tab_lanes, m + inputs);
+                tab_lanes = f64::max(tab_lanes, m + piece_inputs);
             }
         }
     }
@@ -888,6 +967,12 @@ pub fn tabulation_pays(
     let lanes = 2.0 * freqs as f64;
     let share = 1.0 - TABULATION_OVERHEAD * padded(tab_lanes as usize) as f64 / lanes;
     share > 0.0 && dense <= DENSE_ADVANTAGE * share * sparse && stored * 8.0 <= MAP_BUDGET
+}
+
+/// The top of the band `freqs_hz` (Hz): what the maps of its solves are
+/// tabulated for.
+pub fn band_top(freqs_hz: &[f64]) -> f64 {
+    freqs_hz.iter().fold(0.0, |m, f| f64::max(m, f.abs()))
 }
 
 /// Block 0's basis-state responses (rows `u`, `v` of `blocks` blocks of
@@ -1031,6 +1116,8 @@ pub(crate) fn tabulate<S: Tabulable>(
     schedule: &Schedule,
     make: impl Fn() -> S + Sync,
     stride: usize,
+    piece: usize,
+    max_hz: f64,
     parallel: bool,
 ) -> StepMaps {
     let probe = make();
@@ -1046,12 +1133,31 @@ pub(crate) fn tabulate<S: Tabulable>(
     let tol = TIME_TOL * step;
     let n_steps = schedule.intervals.len();
     let (strides, times): (Vec<_>, Vec<_>) = strides(schedule, stride, tol).into_iter().unzip();
+    let max_omega = 2.0 * PI * max_hz;
     let starts: Vec<f64> = strides
         .iter()
         .map(|r| schedule.grid.time(r.start))
         .collect();
-    let max_inputs = times.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
-    let (patterns, pattern_of) = offset_patterns(&times, &starts, tol);
+    // Each stride's input times: its Chebyshev nodes where they are fewer
+    // than its stage times, with the stage columns' weights onto them.
+    let (inputs, folds): (Vec<Vec<f64>>, Vec<Option<Vec<f64>>>) = strides
+        .iter()
+        .zip(&times)
+        .zip(&starts)
+        .map(|((r, ts), &t0)| {
+            let d = schedule.grid.time(r.end) - t0;
+            let k = nodes::needed(max_omega, d);
+            if k >= ts.len() {
+                return (ts.clone(), None);
+            }
+            let at = nodes::chebyshev(k, d);
+            let taus: Vec<f64> = ts.iter().map(|&t| t - t0).collect();
+            let l = nodes::lagrange(&at, &taus);
+            (at.iter().map(|&s| t0 + s).collect(), Some(l))
+        })
+        .unzip();
+    let max_inputs = inputs.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
+    let (patterns, pattern_of) = offset_patterns(&inputs, &starts, tol);
 
     let identity: Vec<u32> = (0..(states + max_inputs) as u32).collect();
     // Tile blocks of the columns: state c's order, the inputs after all.
@@ -1082,6 +1188,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         u: Vec::new(),
         v: Vec::new(),
         m: Vec::new(),
+        folded: Vec::new(),
         inner: Vec::new(),
         local: Pool::default(),
     };
@@ -1089,53 +1196,56 @@ pub(crate) fn tabulate<S: Tabulable>(
     // (the natural one without) into `w.m`, and the maps to the state at
     // each output time inside them into `w.inner` (rows in
     // the natural coordinates, columns in `basis`); returns their columns.
-    let dense_map =
-        |w: &mut Worker<S>, ivs: std::ops::Range<usize>, ts: &[f64], basis: Option<&BlockBasis>| {
-            let n_cols = states + ts.len() * wheels;
-            let units = 2 * per_block;
-            let lanes = padded(units + ts.len() * wheels);
-            let used = units + ts.len() * wheels;
-            w.system.units().reset(lanes, units, ts);
-            let v = basis.map(|b| &b.v);
-            unit_states_into(dofs, per_block, 1, v, lanes, &mut w.u, &mut w.v);
-            let finish = |u: &mut [f64], v: &mut [f64], m: &mut Vec<f64>| {
-                if let Some(b) = basis {
-                    rows_to_basis(b, per_block, n_blocks, lanes, used, u, v);
-                }
-                shifted_map(u, v, dofs, per_block, lanes, n_cols, m);
-                if let Some(b) = basis {
-                    drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, m);
-                }
-            };
-            for (k, n) in ivs.enumerate() {
-                if k > 0 {
-                    // Rows in the natural coordinates, whatever the basis: the
-                    // output rows they meet read only a few of them.
-                    if w.inner.len() < k {
-                        w.inner.push(Vec::new());
-                    }
-                    shifted_map(
-                        &w.u,
-                        &w.v,
-                        dofs,
-                        per_block,
-                        lanes,
-                        n_cols,
-                        &mut w.inner[k - 1],
-                    );
-                }
-                for &sub in &schedule.intervals[n] {
-                    // An input lane is at rest until its stage time: the
-                    // substep moves the lanes of the inputs up to its end.
-                    let last = stage_index(ts, sub.t + sub.h, tol)
-                        .expect("every stage time is one of the stride's");
-                    let active = padded(units + (last + 1) * wheels);
-                    w.rk.step_first(w.system.staged(), sub, active, lanes, &mut w.u, &mut w.v);
-                }
+    let dense_map = |w: &mut Worker<S>,
+                     ivs: std::ops::Range<usize>,
+                     ts: &[f64],
+                     basis: Option<&BlockBasis>,
+                     with_end: bool| {
+        let n_cols = states + ts.len() * wheels;
+        let units = 2 * per_block;
+        let lanes = padded(units + ts.len() * wheels);
+        let used = units + ts.len() * wheels;
+        w.system.units().reset(lanes, units, ts);
+        let v = basis.map(|b| &b.v);
+        unit_states_into(dofs, per_block, 1, v, lanes, &mut w.u, &mut w.v);
+        let finish = |u: &mut [f64], v: &mut [f64], m: &mut Vec<f64>| {
+            if let Some(b) = basis {
+                rows_to_basis(b, per_block, n_blocks, lanes, used, u, v);
             }
-            finish(&mut w.u, &mut w.v, &mut w.m);
-            n_cols
+            shifted_map(u, v, dofs, per_block, lanes, n_cols, m);
+            if let Some(b) = basis {
+                drop_between_clusters(b, dofs, per_block, n_blocks, n_cols, m);
+            }
         };
+        let len = ivs.len();
+        let natural = |w: &mut Worker<S>, k: usize| {
+            // Rows in the natural coordinates, whatever the basis: the
+            // output rows they meet read only a few of them.
+            if w.inner.len() < k {
+                w.inner.push(Vec::new());
+            }
+            let m = &mut w.inner[k - 1];
+            shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, m);
+        };
+        for (k, n) in ivs.enumerate() {
+            if k > 0 {
+                natural(w, k);
+            }
+            for &sub in &schedule.intervals[n] {
+                // An input lane is at rest until its stage time: the
+                // substep moves the lanes of the inputs up to its end.
+                let last = stage_index(ts, sub.t + sub.h, tol)
+                    .expect("every stage time is one of the stride's");
+                let active = padded(units + (last + 1) * wheels);
+                w.rk.step_first(w.system.staged(), sub, active, lanes, &mut w.u, &mut w.v);
+            }
+        }
+        if with_end {
+            natural(w, len);
+        }
+        finish(&mut w.u, &mut w.v, &mut w.m);
+        n_cols
+    };
     let basis = match invariant && n_steps > 0 {
         true => {
             let mut w = init();
@@ -1151,7 +1261,7 @@ pub(crate) fn tabulate<S: Tabulable>(
                 .unwrap_or(0);
             let n = strides[first].start;
             let ts = stage_times(&schedule.intervals[n], tol);
-            let n_cols = dense_map(&mut w, n..n + 1, &ts, None);
+            let n_cols = dense_map(&mut w, n..n + 1, &ts, None, false);
             let at = |i, j| {
                 let r = coordinate_row(dofs, per_block, 0, i);
                 w.m[r * n_cols + coordinate_row(dofs, per_block, 0, j)]
@@ -1209,37 +1319,108 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         m
     };
+    // Output time `n` inside a stride, from the state at the start of the
+    // piece `ts` (stage times) it falls in and that piece's inputs: its
+    // rows times `to_n`, the map to the state at `t_n`, and its track input
+    // the piece's input at `t_n`.
+    let inner_dense = |w: &mut Worker<S>, n: usize, ts: &[f64], to_n: &[f64]| {
+        let o = output_dense(w, n, true);
+        let j = stage_index(ts, schedule.grid.time(n), tol)
+            .expect("an inner output time is a stage time of its stride");
+        let cols = states + ts.len() * wheels;
+        let mut m = vec![0.0; output_rows * cols];
+        for r in 0..output_rows {
+            let row = &mut m[r * cols..(r + 1) * cols];
+            compose_row(&o[r * out_cols..][..states], to_n, row);
+            for k in 0..wheels {
+                row[states + j * wheels + k] += o[r * out_cols + states + k];
+            }
+        }
+        m
+    };
     let stride_map = |w: &mut Worker<S>, i: usize| {
         let (ivs, ts) = (strides[i].clone(), &times[i]);
-        let n_cols = dense_map(w, ivs.clone(), ts, basis.as_ref());
+        let t0 = starts[i];
+        let k_in = inputs[i].len();
+        let n_cols = states + k_in * wheels;
+        let pieces: Vec<std::ops::Range<usize>> = ivs
+            .clone()
+            .step_by(piece)
+            .map(|n| n..(n + piece).min(ivs.end))
+            .collect();
+        // A piece's stage columns onto the stride's input columns: through
+        // the nodes' Lagrange weights, or (stage times kept) to the same
+        // stage time's column.
+        let weights = |ts_p: &[f64]| match &folds[i] {
+            Some(_) => {
+                let taus: Vec<f64> = ts_p.iter().map(|&t| t - t0).collect();
+                let at: Vec<f64> = inputs[i].iter().map(|&t| t - t0).collect();
+                nodes::lagrange(&at, &taus)
+            }
+            None => {
+                let mut l = vec![0.0; ts_p.len() * k_in];
+                for (j, &t) in ts_p.iter().enumerate() {
+                    let c = stage_index(ts, t, tol).expect("a piece's stage time is its stride's");
+                    l[j * k_in + c] = 1.0;
+                }
+                l
+            }
+        };
+        let mut acc: Option<Vec<f64>> = None;
+        let mut inner_rows: Vec<Vec<f64>> = Vec::new();
+        for (p, piece) in pieces.iter().enumerate() {
+            let last = p + 1 == pieces.len();
+            // A lone piece is the stride: its own stage times, its fold.
+            let own;
+            let ts_p: &[f64] = match pieces.len() {
+                1 => ts,
+                _ => {
+                    own = stage_times(&schedule.intervals[piece.clone()].concat(), tol);
+                    &own
+                }
+            };
+            dense_map(w, piece.clone(), ts_p, basis.as_ref(), !last);
+            let l = match (pieces.len(), &folds[i]) {
+                (1, None) => None,
+                (1, Some(l)) => Some(l.clone()),
+                _ => Some(weights(ts_p)),
+            };
+            let fold = |m: &mut Vec<f64>, rows: usize, spare: &mut Vec<f64>| {
+                if let Some(l) = &l {
+                    nodes::fold(m, rows, states, wheels, l, k_in, spare);
+                    std::mem::swap(m, spare);
+                }
+            };
+            let to_inner = std::mem::take(&mut w.inner);
+            let ends = if last { piece.len() - 1 } else { piece.len() };
+            for (q, to_n) in to_inner.iter().enumerate().take(ends) {
+                let mut m = inner_dense(w, piece.start + q + 1, ts_p, to_n);
+                fold(&mut m, output_rows, &mut Vec::new());
+                if let Some(a) = &acc {
+                    m = chain(&m, a, output_rows, states, n_cols);
+                }
+                inner_rows.push(m);
+            }
+            w.inner = to_inner;
+            let mut m = std::mem::take(&mut w.m);
+            fold(&mut m, states, &mut w.folded);
+            acc = Some(match &acc {
+                Some(a) => chain(&m, a, states, states, n_cols),
+                None => m,
+            });
+        }
+        w.m = acc.expect("a stride has a piece");
         let groups = components(&w.m, states, n_cols);
         let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
         let map = intern(packed, &mut w.local);
-        // Output time n inside the stride, from the state at its start and
-        // the stride's inputs: its rows times the map to the state at t_n,
-        // and its track input the stride's input at t_n.
-        let to_inner = std::mem::take(&mut w.inner);
-        let inner = (ivs.start + 1..ivs.end)
-            .zip(&to_inner)
-            .map(|(n, to_n)| {
-                let o = output_dense(w, n, true);
-                let t = schedule.grid.time(n);
-                let j = stage_index(ts, t, tol)
-                    .expect("an inner output time is a stage time of its stride");
-                let mut m = vec![0.0; output_rows * n_cols];
-                for r in 0..output_rows {
-                    let row = &mut m[r * n_cols..(r + 1) * n_cols];
-                    compose_row(&o[r * out_cols..][..states], to_n, row);
-                    for k in 0..wheels {
-                        row[states + j * wheels + k] += o[r * out_cols + states + k];
-                    }
-                }
-                let groups = rows_by_blocks(&m, output_rows, n_cols, &block);
-                let packed = Packed::new(&m, n_cols, &identity, &groups, &block, &mut w.local);
+        let inner = inner_rows
+            .iter()
+            .map(|m| {
+                let groups = rows_by_blocks(m, output_rows, n_cols, &block);
+                let packed = Packed::new(m, n_cols, &identity, &groups, &block, &mut w.local);
                 intern(packed, &mut w.local)
             })
             .collect();
-        w.inner = to_inner;
         StepMap {
             pattern: pattern_of[i],
             map,
@@ -1295,6 +1476,7 @@ pub(crate) fn tabulate<S: Tabulable>(
             .expect("no panic holding the tile pool")
             .pool,
         step,
+        max_omega,
     }
 }
 
@@ -1343,6 +1525,10 @@ impl StepMaps {
         mut observe: impl FnMut(usize, &[f64]),
     ) {
         let lanes = 2 * input.freqs();
+        assert!(
+            input.omega.iter().all(|&om| om.abs() <= self.max_omega),
+            "every frequency within the band the maps were tabulated for"
+        );
         let rows = self.states + self.max_inputs + self.wheels;
         let mut x = vec![0.0; rows * lanes];
         let mut y = vec![0.0; rows * lanes];
@@ -1580,14 +1766,32 @@ mod tests {
         let obs = outputs(&sys);
         let freqs: Vec<f64> = (0..9).map(|j| 0.7 + 7.3 * j as f64).collect();
         let rk4 = solve_exact(&sys, &sch, &freqs, &obs);
-        for parallel in [false, true] {
-            let maps = exact_maps(&sys, &sch, &obs, parallel);
+        let stage_inputs = (4 * STRIDE + 1) * sys.n_wheels();
+        const { assert!(STRIDE > PIECE, "strides composed of pieces") };
+        // The band's top as tabulated: the frequencies' own (inputs on
+        // nodes), and one so high that the stage times are fewer.
+        for (top, parallel) in [(freqs[8], false), (freqs[8], true), (3000.0, true)] {
+            let maps = exact_maps(&sys, &sch, &obs, top, parallel);
+            assert_eq!(maps.max_inputs < stage_inputs, top < 100.0, "{top} Hz");
             let tab = solve_exact_with(&maps, &sys, &sch, &freqs, &obs);
             for o in 0..obs.len() {
                 let rel = rk4.max_diff_over_peak(&tab, o);
-                assert!(rel <= 1e-11, "output {o}: {rel:e} of the peak");
+                assert!(rel <= 1e-11, "{top} Hz, output {o}: {rel:e} of the peak");
             }
         }
+    }
+
+    /// Maps tabulated for a band refuse a frequency above it: their input
+    /// nodes would not carry it to the tolerance.
+    #[test]
+    #[should_panic(expected = "within the band")]
+    fn maps_refuse_a_frequency_above_their_band() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.02, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let obs = outputs(&sys);
+        let maps = exact_maps(&sys, &sch, &obs, 30.0, false);
+        solve_exact_with(&maps, &sys, &sch, &[10.0, 30.5], &obs);
     }
 
     /// Rows go to one group per set of column blocks they read, so that no
@@ -1620,7 +1824,7 @@ mod tests {
         let sys = paper_system();
         let grid = TimeGrid::new(0.01, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        let maps = exact_maps(&sys, &sch, &outputs(&sys), false);
+        let maps = exact_maps(&sys, &sch, &outputs(&sys), 60.0, false);
         // Wheel 1 on span 1 only: vehicle (20 states) + span 1 (10) coupled,
         // spans 2 and 3 are ten free oscillators of two states.
         let stride = maps.steps.last().expect("steps");
@@ -1643,18 +1847,23 @@ mod tests {
         let sys = paper_system();
         let grid = TimeGrid::new(2.0, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        assert!(tabulation_pays(&sys, &sch, 1000, 5, Method::Exact));
+        let band = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|j| 0.6 + 59.4 * j as f64 / (n - 1) as f64)
+                .collect()
+        };
+        assert!(tabulation_pays(&sys, &sch, &band(1000), 5, Method::Exact));
         assert!(tabulation_pays(
             &sys,
             &sch,
-            1000,
+            &band(1000),
             5,
             Method::Perturbation { order: 2 }
         ));
-        assert!(!tabulation_pays(&sys, &sch, 100, 5, Method::Exact));
+        assert!(!tabulation_pays(&sys, &sch, &band(100), 5, Method::Exact));
         let grid = TimeGrid::new(1.0, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        assert!(tabulation_pays(&sys, &sch, 250, 5, Method::Exact));
+        assert!(tabulation_pays(&sys, &sch, &band(250), 5, Method::Exact));
         let coach = Vehicle::four_axle(&FourAxleParams::paper());
         for coaches in [4, 8] {
             let long = paper_system_with(Vehicle::train(
@@ -1662,7 +1871,7 @@ mod tests {
                 &vec![7.5; coaches],
             ));
             let sch = Schedule::new(grid, 2, &long.crossing_times(grid.end()));
-            assert!(!tabulation_pays(&long, &sch, 250, 5, Method::Exact));
+            assert!(!tabulation_pays(&long, &sch, &band(250), 5, Method::Exact));
         }
     }
 }
