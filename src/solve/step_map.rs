@@ -380,7 +380,7 @@ fn chain(next: &[f64], acc: &[f64], rows: usize, states: usize, cols: usize) -> 
 /// paper's 60 Hz over 16 ms, against 65 stage times), and the output times
 /// inside it are read from the state at its start and those inputs, a few
 /// rows each. Measured on the paper case (BENCHMARKS.md, session 10):
-/// 4 / 8 / 12 / 16 / 20 / 24 / 32 intervals took 446 / 401 / 362 / 347 /
+/// 4 / 8 / 12 / 16 / 20 / 24 / 32 intervals took 446 / 385 / 362 / 339 /
 /// 340 / 373 / 396 ms; the inner output rows, which read every node,
 /// outgrow the saved state products past 20.
 const STRIDE: usize = 16;
