@@ -31,8 +31,8 @@ use crate::study::{Case, LoadedStudy, StudyDoc};
 /// rounding again, the exact solve's bits unchanged; 9: the maps carry the
 /// track input at a stride's Chebyshev nodes instead of its stage times
 /// and are composed from pieces of strides of 16 (exact) and 12 (series)
-/// intervals: the same results to within 1e-13 of their peaks, rounding
-/// again).
+/// intervals: σ within 1e-13 (exact) and 1.3e-12 (series) of each
+/// output's peak, rounding again).
 pub const KEY_FORMAT: u32 = 9;
 
 /// Samples per Monte Carlo batch.

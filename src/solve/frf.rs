@@ -535,8 +535,8 @@ impl<'a> Tabulable for UnitSystem<'a, ExactFrf<'a, UnitStages>> {
 }
 
 /// The step maps of the exact solve of `sys` over `schedule` with outputs
-/// `observables` (see [`super::step_map`]); with `parallel`, tabulated on
-/// rayon.
+/// `observables` (see [`super::step_map`]) for frequencies up to `max_hz`;
+/// with `parallel`, tabulated on rayon.
 pub fn exact_maps(
     sys: &System,
     schedule: &Schedule,
@@ -564,7 +564,9 @@ pub fn exact_maps(
 }
 
 /// [`solve_exact`] through the tabulated maps of [`exact_maps`] (the same
-/// results to rounding).
+/// results to rounding and the input's interpolation at the nodes, within
+/// 1e-15); every frequency at most the band's top the maps were tabulated
+/// for.
 pub fn solve_exact_with(
     maps: &StepMaps,
     sys: &System,

@@ -58,7 +58,8 @@ pub enum Method {
 
 /// Solves one chunk of frequencies by `method`, through `maps` when given
 /// (tabulated by [`maps_for`] for the same system, schedule, observables
-/// and method).
+/// and method, and a band reaching the chunk's frequencies: maps panic on
+/// a frequency above their band's top).
 pub fn solve_chunk(
     sys: &crate::model::System,
     schedule: &Schedule,

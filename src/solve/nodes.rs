@@ -16,13 +16,16 @@
 //! for the interpolated input, which differs from the input itself by less
 //! than [`NODE_TOL`] of its size at every frequency up to the band's top.
 //! A stride of `S` output intervals and two substeps each has `4S + 1`
-//! stage times but needs only about `ωd/2 + 12` nodes, so longer strides
-//! carry far fewer input columns per interval.
+//! stage times; at the paper case's 60 Hz and 1 ms steps it needs 13, 17,
+//! 21 and 28 nodes for `S` = 4, 8, 16 and 32, so longer strides carry far
+//! fewer input columns per interval.
 
 use std::f64::consts::PI;
 
 /// The interpolation error allowed, relative to the input: below the
-/// rounding of the stage-time sum it replaces.
+/// rounding of the stage-time sum it replaces. The bound holds for the
+/// real and the imaginary part each, so the complex error is within
+/// `√2` of it.
 pub const NODE_TOL: f64 = 1e-15;
 
 /// Nodes needed for `e^{jωτ}` over a stride of `d` seconds up to `omega`
@@ -30,6 +33,7 @@ pub const NODE_TOL: f64 = 1e-15;
 /// [`NODE_TOL`].
 pub fn needed(omega: f64, d: f64) -> usize {
     let x = (omega * d / 4.0).abs();
+    assert!(x.is_finite(), "a finite band and stride");
     let (mut k, mut bound) = (1usize, 2.0 * x);
     while bound > NODE_TOL {
         k += 1;
@@ -116,8 +120,9 @@ mod tests {
 
     /// The interpolant of `e^{jωτ}` at the nodes `needed` asks for is
     /// within `NODE_TOL` of it at a stride's stage times, for strides of
-    /// 4 to 32 output steps of 1 ms at the paper's 60 Hz top; one node
-    /// fewer is not (the bound is not loose by more than a node).
+    /// 4 to 32 output steps of 1 ms at the paper's 60 Hz top (with the
+    /// `√2` of a complex value and rounding); one node fewer is not (the
+    /// bound is not loose by more than a node).
     #[test]
     fn the_nodes_interpolate_the_input_to_the_tolerance() {
         let omega = 2.0 * PI * 60.0;
@@ -143,7 +148,7 @@ mod tests {
             let k = needed(omega, d);
             assert!(k < 4 * stride + 1, "stride {stride}: {k} nodes");
             assert!(err(k) <= 4.0 * NODE_TOL, "stride {stride}: {:e}", err(k));
-            assert!(err(k - 2) > NODE_TOL, "stride {stride}: {:e}", err(k - 2));
+            assert!(err(k - 1) > NODE_TOL, "stride {stride}: {:e}", err(k - 1));
         }
     }
 

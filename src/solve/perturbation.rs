@@ -615,8 +615,8 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
 
 /// The step maps of the perturbation series of order `order` (see
 /// [`super::step_map`]): one block lower-triangular map per stride of
-/// output intervals over every order's state; with `parallel`, tabulated
-/// on several threads.
+/// output intervals over every order's state, for frequencies up to
+/// `max_hz`; with `parallel`, tabulated on several threads.
 pub fn perturbation_maps(
     sys: &System,
     schedule: &Schedule,
@@ -657,7 +657,8 @@ fn series_maps(
 }
 
 /// [`solve_perturbation`] through the maps of [`perturbation_maps`] (the
-/// same results to rounding).
+/// same results to rounding and the input's interpolation at the nodes);
+/// every frequency at most the band's top the maps were tabulated for.
 pub fn solve_perturbation_with(
     maps: &StepMaps,
     sys: &System,

@@ -14,7 +14,9 @@
 //! (`tabulate`). Every frequency's step is then a dense product over the
 //! states the step couples, which runs at the machine's multiply–add rate
 //! instead of the sparse operator's load-bound one, and gives RK4's result
-//! to rounding (the map is the RK4 step, evaluated in another order).
+//! to rounding (the map is the RK4 step, evaluated in another order) for
+//! the input interpolated at the stride's nodes, itself within `1e-15` of
+//! the input (below).
 //!
 //! A map may cover several output intervals as well as one: a stride of
 //! `STRIDE` intervals (`SERIES_STRIDE` for the perturbation series)
@@ -322,7 +324,7 @@ impl Packed {
 /// fewer at the end), and the output rows at the output times inside it.
 #[derive(Debug, Clone, PartialEq)]
 struct StepMap {
-    /// Index of the stride's stage-time offsets in [`StepMaps::patterns`].
+    /// Index of the stride's input-time offsets in [`StepMaps::patterns`].
     pattern: usize,
     map: Packed,
     /// Per output time inside the stride, its output rows from the state
@@ -423,7 +425,8 @@ pub(crate) fn piece_of(method: Method) -> usize {
 ///
 /// Operand rows of the lane buffers: the states `0 .. states` (`u` rows,
 /// then `v` rows, of the possibly stacked system), then the stride's
-/// inputs (`states + j·wheels + i`: wheel `i` at stage time `j`), then the
+/// inputs (`states + j·wheels + i`: wheel `i` at the stride's input time
+/// `j`, a Chebyshev node or, where those are fewer, a stage time), then the
 /// inputs at the output time (`states + max_inputs + i`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepMaps {
@@ -437,8 +440,8 @@ pub struct StepMaps {
     wheels: usize,
     max_inputs: usize,
     output_rows: usize,
-    /// Distinct stage-time offsets `τ_j − t_n` of the strides (`t_n` the
-    /// stride's start).
+    /// Distinct input-time offsets `τ_j − t_n` of the strides (`t_n` the
+    /// stride's start): their nodes, or their stage times.
     patterns: Vec<Vec<f64>>,
     steps: Vec<StepMap>,
     /// The output rows at each stride's start, then at the last time.
@@ -741,9 +744,10 @@ struct Worker<S> {
     m: Vec<f64>,
     /// `m` with its inputs folded onto the stride's nodes.
     folded: Vec<f64>,
-    /// The dense maps to the state at a stride's inner output times: rows
-    /// in the natural coordinates, columns in the basis. Kept between
-    /// strides; the first `intervals − 1` are the current stride's.
+    /// The dense maps to the state at a piece's inner output times (and,
+    /// for a piece before a stride's last, at its end): rows in the natural
+    /// coordinates, columns in the basis. Kept between pieces; the first
+    /// `intervals − 1` (or `intervals`) are the current piece's.
     inner: Vec<Vec<f64>>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
@@ -918,9 +922,15 @@ pub fn tabulation_pays(
         let substeps: Vec<Substep> = schedule.intervals[ivs.clone()].concat();
         let d = schedule.grid.time(ivs.end) - schedule.grid.time(ivs.start);
         let stage_inputs = (wheels * times.len()) as f64;
-        let first = ivs.start..(ivs.start + piece).min(ivs.end);
-        let piece_inputs =
-            (wheels * stage_times(&schedule.intervals[first].concat(), tol).len()) as f64;
+        let piece_inputs = ivs
+            .clone()
+            .step_by(piece)
+            .map(|n| {
+                let p = n..(n + piece).min(ivs.end);
+                wheels * stage_times(&schedule.intervals[p].concat(), tol).len()
+            })
+            .max()
+            .unwrap_or(0) as f64;
         let n_nodes = nodes::needed(max_omega, d);
         // Folded onto nodes, the inputs are fewer, but an inner output time
         // reads all of them instead of (on average) half.
@@ -1033,22 +1043,19 @@ fn drop_between_clusters(
     }
 }
 
-/// The distinct stage-time offsets `τ_j − t_0` of the strides' stage times
-/// `times` from their starts `starts` (equal within `tol`), and each
-/// stride's index into them.
-fn offset_patterns(times: &[Vec<f64>], starts: &[f64], tol: f64) -> (Vec<Vec<f64>>, Vec<usize>) {
+/// The distinct input-time offsets of the strides, `offsets` (each
+/// stride's from its start; equal within `tol`), and each stride's index
+/// into them.
+fn offset_patterns(offsets: &[Vec<f64>], tol: f64) -> (Vec<Vec<f64>>, Vec<usize>) {
     let mut patterns: Vec<Vec<f64>> = Vec::new();
-    let pattern_of = times
+    let pattern_of = offsets
         .iter()
-        .zip(starts)
-        .map(|(ts, &t0)| {
-            let offsets: Vec<f64> = ts.iter().map(|&t| t - t0).collect();
+        .map(|offsets| {
             let same = |p: &Vec<f64>| {
-                p.len() == offsets.len()
-                    && p.iter().zip(&offsets).all(|(a, b)| (a - b).abs() <= tol)
+                p.len() == offsets.len() && p.iter().zip(offsets).all(|(a, b)| (a - b).abs() <= tol)
             };
             patterns.iter().position(same).unwrap_or_else(|| {
-                patterns.push(offsets);
+                patterns.push(offsets.clone());
                 patterns.len() - 1
             })
         })
@@ -1109,8 +1116,9 @@ fn spread<W, T: Send>(
 
 /// Tabulates the step and output maps of `system` (made by `make`, one per
 /// worker) over `schedule`, in strides of `stride` output intervals
-/// ([`stride_of`] the method); with `parallel`, on as many threads as the
-/// current rayon pool has.
+/// ([`stride_of`] the method) tabulated by RK4 in pieces of `piece`
+/// ([`piece_of`]), for frequencies up to `max_hz`; with `parallel`, on as
+/// many threads as the current rayon pool has.
 pub(crate) fn tabulate<S: Tabulable>(
     sys: &System,
     schedule: &Schedule,
@@ -1140,24 +1148,26 @@ pub(crate) fn tabulate<S: Tabulable>(
         .collect();
     // Each stride's input times: its Chebyshev nodes where they are fewer
     // than its stage times, with the stage columns' weights onto them.
-    let (inputs, folds): (Vec<Vec<f64>>, Vec<Option<Vec<f64>>>) = strides
+    // Each stride's input times, as offsets from its start: its Chebyshev
+    // nodes where they are fewer than its stage times (`folded`), else
+    // those. The nodes' offsets are computed as such, not as differences
+    // of absolute times, so that the maps fold onto the very offsets the
+    // run rotates the input by.
+    let (offsets, folded): (Vec<Vec<f64>>, Vec<bool>) = strides
         .iter()
         .zip(&times)
         .zip(&starts)
         .map(|((r, ts), &t0)| {
-            let d = schedule.grid.time(r.end) - t0;
+            let d = r.len() as f64 * step;
             let k = nodes::needed(max_omega, d);
-            if k >= ts.len() {
-                return (ts.clone(), None);
+            match k < ts.len() {
+                true => (nodes::chebyshev(k, d), true),
+                false => (ts.iter().map(|&t| t - t0).collect(), false),
             }
-            let at = nodes::chebyshev(k, d);
-            let taus: Vec<f64> = ts.iter().map(|&t| t - t0).collect();
-            let l = nodes::lagrange(&at, &taus);
-            (at.iter().map(|&s| t0 + s).collect(), Some(l))
         })
         .unzip();
-    let max_inputs = inputs.iter().map(|t| t.len()).max().unwrap_or(0) * wheels;
-    let (patterns, pattern_of) = offset_patterns(&inputs, &starts, tol);
+    let max_inputs = offsets.iter().map(Vec::len).max().unwrap_or(0) * wheels;
+    let (patterns, pattern_of) = offset_patterns(&offsets, tol);
 
     let identity: Vec<u32> = (0..(states + max_inputs) as u32).collect();
     // Tile blocks of the columns: state c's order, the inputs after all.
@@ -1194,8 +1204,9 @@ pub(crate) fn tabulate<S: Tabulable>(
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
     // (the natural one without) into `w.m`, and the maps to the state at
-    // each output time inside them into `w.inner` (rows in
-    // the natural coordinates, columns in `basis`); returns their columns.
+    // each output time inside them (and with `with_end` at their end) into
+    // `w.inner` (rows in the natural coordinates, columns in `basis`);
+    // returns their columns.
     let dense_map = |w: &mut Worker<S>,
                      ivs: std::ops::Range<usize>,
                      ts: &[f64],
@@ -1249,17 +1260,12 @@ pub(crate) fn tabulate<S: Tabulable>(
     let basis = match invariant && n_steps > 0 {
         true => {
             let mut w = init();
-            // The first interval of the most common stride (plain steps
-            // between crossings): the order-to-same-order blocks of any
-            // interval share the basis, this one is the typical step.
-            let mut count = vec![0usize; patterns.len()];
-            pattern_of.iter().for_each(|&p| count[p] += 1);
-            let common = (0..patterns.len()).max_by_key(|&p| (count[p], std::cmp::Reverse(p)));
-            let first = pattern_of
-                .iter()
-                .position(|&p| Some(p) == common)
+            // The first plain interval (its substeps not cut by a
+            // crossing): the order-to-same-order blocks of any interval
+            // share the basis, this one is the typical step.
+            let n = (0..n_steps)
+                .find(|&n| schedule.intervals[n].len() == schedule.substeps)
                 .unwrap_or(0);
-            let n = strides[first].start;
             let ts = stage_times(&schedule.intervals[n], tol);
             let n_cols = dense_map(&mut w, n..n + 1, &ts, None, false);
             let at = |i, j| {
@@ -1341,7 +1347,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     let stride_map = |w: &mut Worker<S>, i: usize| {
         let (ivs, ts) = (strides[i].clone(), &times[i]);
         let t0 = starts[i];
-        let k_in = inputs[i].len();
+        let k_in = offsets[i].len();
         let n_cols = states + k_in * wheels;
         let pieces: Vec<std::ops::Range<usize>> = ivs
             .clone()
@@ -1351,13 +1357,12 @@ pub(crate) fn tabulate<S: Tabulable>(
         // A piece's stage columns onto the stride's input columns: through
         // the nodes' Lagrange weights, or (stage times kept) to the same
         // stage time's column.
-        let weights = |ts_p: &[f64]| match &folds[i] {
-            Some(_) => {
+        let weights = |ts_p: &[f64]| match folded[i] {
+            true => {
                 let taus: Vec<f64> = ts_p.iter().map(|&t| t - t0).collect();
-                let at: Vec<f64> = inputs[i].iter().map(|&t| t - t0).collect();
-                nodes::lagrange(&at, &taus)
+                nodes::lagrange(&offsets[i], &taus)
             }
-            None => {
+            false => {
                 let mut l = vec![0.0; ts_p.len() * k_in];
                 for (j, &t) in ts_p.iter().enumerate() {
                     let c = stage_index(ts, t, tol).expect("a piece's stage time is its stride's");
@@ -1380,11 +1385,8 @@ pub(crate) fn tabulate<S: Tabulable>(
                 }
             };
             dense_map(w, piece.clone(), ts_p, basis.as_ref(), !last);
-            let l = match (pieces.len(), &folds[i]) {
-                (1, None) => None,
-                (1, Some(l)) => Some(l.clone()),
-                _ => Some(weights(ts_p)),
-            };
+            // A lone piece keeps its stage times unless the nodes are fewer.
+            let l = (pieces.len() > 1 || folded[i]).then(|| weights(ts_p));
             let fold = |m: &mut Vec<f64>, rows: usize, spare: &mut Vec<f64>| {
                 if let Some(l) = &l {
                     nodes::fold(m, rows, states, wheels, l, k_in, spare);
@@ -1758,9 +1760,13 @@ mod tests {
     #[test]
     fn maps_reproduce_the_rk4_solve() {
         let sys = paper_system();
-        let grid = TimeGrid::new(0.602, 0.001);
+        let grid = TimeGrid::new(0.594, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        assert_ne!(grid.steps % STRIDE, 0, "a short last stride");
+        // The last stride is one piece: the single-piece paths too.
+        assert!(
+            (1..=PIECE).contains(&(grid.steps % STRIDE)),
+            "a short last stride"
+        );
         let inside = (0..grid.steps).filter(|n| n % STRIDE != 0 && sch.intervals[*n].len() > 2);
         assert!(inside.count() >= 2, "crossings inside strides");
         let obs = outputs(&sys);
