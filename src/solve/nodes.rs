@@ -88,6 +88,7 @@ pub fn fold(
     k: usize,
     out: &mut Vec<f64>,
 ) {
+    assert!(wheels > 0 && k > 0, "inputs to fold");
     let n = l.len() / k;
     let (from, to) = (states + n * wheels, states + k * wheels);
     out.clear();
@@ -98,16 +99,17 @@ pub fn fold(
         .take(rows)
     {
         dst[..states].copy_from_slice(&src[..states]);
-        for (j, lj) in l.chunks_exact(k).enumerate() {
-            for i in 0..wheels {
-                let g = src[states + j * wheels + i];
-                if g != 0.0 {
-                    // Plain products, not `mul_add`: outside the kernels
-                    // compiled for the CPU's features it is a libm call.
-                    for (node, &w) in lj.iter().enumerate() {
-                        dst[states + node * wheels + i] += g * w;
-                    }
-                }
+        let (src, dst) = (&src[states..], &mut dst[states..]);
+        // Stage by stage, so that every node's sum runs over the stage
+        // times in order; a stage no wheel's input reaches adds nothing.
+        for (g, lj) in src.chunks_exact(wheels).zip(l.chunks_exact(k)) {
+            if g.iter().all(|&g| g == 0.0) {
+                continue;
+            }
+            for (d, &w) in dst.chunks_exact_mut(wheels).zip(lj) {
+                // Plain products, not `mul_add`: outside the kernels
+                // compiled for the CPU's features it is a libm call.
+                d.iter_mut().zip(g).for_each(|(d, &g)| *d += g * w);
             }
         }
     }

@@ -40,6 +40,9 @@
 //! per wheel and stage time of a piece), whose maps, folded onto the
 //! stride's nodes, are composed: `[Φ | Γ]_{n→n+2p} = Φ_{p} [Φ | Γ]_{n→n+p}
 //! + [0 | Γ_p]`, and likewise the output rows at the output times inside.
+//! The perturbation series' maps are block lower-triangular Toeplitz over
+//! its orders, and so are their products: only the first block column of
+//! a product is summed, the others are copies of it.
 //!
 //! The maps' sparsity is found, not assumed: the states are grouped into
 //! the connected components of each map's nonzero pattern (a span with no
@@ -351,29 +354,86 @@ impl StepMap {
     }
 }
 
-/// `next · acc` for maps of `cols` columns, states first: `next`'s
-/// `rows × cols` from the state and inputs at a piece's start, `acc`'s
-/// `states × cols` from the stride's start to that piece's start, both
-/// over the stride's input columns. Row by row, `next`'s nonzeros in
-/// ascending order, plain products and sums (the same bits on every CPU;
-/// the maps are sparse where spans carry no wheel).
-fn chain(next: &[f64], acc: &[f64], rows: usize, states: usize, cols: usize) -> Vec<f64> {
-    let mut out = vec![0.0; rows * cols];
+/// How a stacked state is made of equal blocks (see [`Tabulable::blocks`]):
+/// `dofs` DOFs in blocks of `per`, the `u` rows of every block first.
+#[derive(Debug, Clone, Copy)]
+struct Stacking {
+    dofs: usize,
+    per: usize,
+}
+
+impl Stacking {
+    /// The block of state row (or column) `c`.
+    fn block_of(&self, c: usize) -> usize {
+        (c % self.dofs) / self.per
+    }
+
+    /// The state columns of blocks `0 ..= b`: their `u` ones, their `v`
+    /// ones.
+    fn up_to(&self, b: usize) -> [std::ops::Range<usize>; 2] {
+        let e = (b + 1) * self.per;
+        [0..e, self.dofs..self.dofs + e]
+    }
+}
+
+/// `next · acc` into `out`, for maps of `cols` columns, states first:
+/// `next`'s `rows × cols` from the state and inputs at a piece's start,
+/// `acc`'s `states × cols` from the stride's start to that piece's start,
+/// both over the stride's input columns and block lower-triangular over
+/// the blocks of `stacking` (a state row of block `b` reads the states of
+/// blocks `0 ..= b` only). Row by row, `next`'s nonzeros in ascending
+/// order, plain products and sums (the same bits on every CPU; the maps
+/// are sparse where spans carry no wheel); the columns an `acc` row holds
+/// zeros in are not summed, which leaves the sums' bits as they are.
+///
+/// With `toeplitz` (`next` a step map, block Toeplitz as [`shifted_map`]
+/// makes them, and so their product), only block 0's state columns are
+/// summed, and block `b`'s are block 0's of the rows `b` blocks up.
+fn chain(
+    next: &[f64],
+    acc: &[f64],
+    rows: usize,
+    cols: usize,
+    stacking: Stacking,
+    toeplitz: bool,
+    out: &mut Vec<f64>,
+) {
+    let (states, per) = (2 * stacking.dofs, stacking.per);
+    out.clear();
+    out.resize(rows * cols, 0.0);
     for (dst, src) in out
         .chunks_exact_mut(cols)
         .zip(next.chunks_exact(cols))
         .take(rows)
     {
-        for (&c, a) in src[..states].iter().zip(acc.chunks_exact(cols)) {
-            if c != 0.0 {
-                dst.iter_mut().zip(a).for_each(|(d, &x)| *d += c * x);
+        for (c, (&g, a)) in src[..states].iter().zip(acc.chunks_exact(cols)).enumerate() {
+            if g == 0.0 {
+                continue;
+            }
+            let b = if toeplitz { 0 } else { stacking.block_of(c) };
+            let [u, v] = stacking.up_to(b);
+            for r in [u, v, states..cols] {
+                dst[r.clone()]
+                    .iter_mut()
+                    .zip(&a[r])
+                    .for_each(|(d, &x)| *d += g * x);
             }
         }
         for (d, &g) in dst[states..].iter_mut().zip(&src[states..]) {
             *d += g;
         }
     }
-    out
+    if toeplitz {
+        for r in 0..rows {
+            for b in 1..=stacking.block_of(r) {
+                let from = (r - b * per) * cols;
+                for half in [0, stacking.dofs] {
+                    let to = r * cols + half + b * per;
+                    out.copy_within(from + half..from + half + per, to);
+                }
+            }
+        }
+    }
 }
 
 /// Output intervals per tabulated map of the exact solve. A map over
@@ -538,6 +598,9 @@ pub(crate) fn zeroed(buf: &mut Vec<f64>, len: usize) -> &mut [f64] {
 pub(crate) struct UnitStages {
     cfg: [Configuration; 3],
     r: [Vec<f64>; 3],
+    /// The stage-time index whose unit inputs `r[k]` holds, if any: only
+    /// those entries are cleared for the next stage.
+    set: [Option<usize>; 3],
     zero: Vec<f64>,
     lanes: usize,
     first_input: usize,
@@ -551,6 +614,7 @@ impl UnitStages {
         UnitStages {
             cfg: std::array::from_fn(|_| sys.new_configuration()),
             r: std::array::from_fn(|_| Vec::new()),
+            set: [None; 3],
             zero: Vec::new(),
             lanes: 0,
             first_input: 0,
@@ -568,6 +632,7 @@ impl UnitStages {
             r.clear();
             r.resize(len, 0.0);
         }
+        self.set = [None; 3];
         self.zero.clear();
         self.zero.resize(len, 0.0);
         self.lanes = lanes;
@@ -584,10 +649,11 @@ impl StageSource for UnitStages {
             stage_index(&self.times, t, self.tol).expect("every stage time is one of the stride's");
         let (lanes, w) = (self.lanes, self.wheels);
         let r = &mut self.r[k];
-        r.fill(0.0);
-        for i in 0..w {
-            r[i * lanes + self.first_input + j * w + i] = 1.0;
+        let at = |i: usize, j: usize| i * lanes + self.first_input + j * w + i;
+        if let Some(p) = self.set[k].replace(j) {
+            (0..w).for_each(|i| r[at(i, p)] = 0.0);
         }
+        (0..w).for_each(|i| r[at(i, j)] = 1.0);
     }
 
     #[inline(always)]
@@ -715,13 +781,13 @@ fn shifted_map(
     m: &mut Vec<f64>,
 ) {
     let states = 2 * dofs;
-    m.clear();
+    // Every entry is written below: the old contents need no clearing.
     m.resize(states * n_cols, 0.0);
     for r in 0..states {
         let (x, q) = if r < dofs { (u, r) } else { (v, r - dofs) };
         let dst = &mut m[r * n_cols..(r + 1) * n_cols];
         // Block b's units drive row q's block through block q/per_block − b
-        // of block 0's response; the blocks above q's stay zero.
+        // of block 0's response; the blocks above q's are zero.
         for b in 0..=q / per_block {
             let src = &x[(q - b * per_block) * lanes..];
             for unit in 0..2 {
@@ -729,6 +795,10 @@ fn shifted_map(
                 dst[c..c + per_block]
                     .copy_from_slice(&src[unit * per_block..(unit + 1) * per_block]);
             }
+        }
+        let above = (q / per_block + 1) * per_block;
+        for unit in 0..2 {
+            dst[unit * dofs + above..(unit + 1) * dofs].fill(0.0);
         }
         let inputs = &x[q * lanes + 2 * per_block..];
         dst[states..].copy_from_slice(&inputs[..n_cols - states]);
@@ -1172,6 +1242,10 @@ pub(crate) fn tabulate<S: Tabulable>(
     let identity: Vec<u32> = (0..(states + max_inputs) as u32).collect();
     // Tile blocks of the columns: state c's order, the inputs after all.
     let per_block = dofs / n_blocks;
+    let stacking = Stacking {
+        dofs,
+        per: per_block,
+    };
     let block: Vec<u32> = (0..states + max_inputs)
         .map(|c| match c < states {
             true => ((c % dofs) / per_block) as u32,
@@ -1399,15 +1473,21 @@ pub(crate) fn tabulate<S: Tabulable>(
                 let mut m = inner_dense(w, piece.start + q + 1, ts_p, to_n);
                 fold(&mut m, output_rows, &mut Vec::new());
                 if let Some(a) = &acc {
-                    m = chain(&m, a, output_rows, states, n_cols);
+                    let mut out = Vec::new();
+                    chain(&m, a, output_rows, n_cols, stacking, false, &mut out);
+                    m = out;
                 }
                 inner_rows.push(m);
             }
             w.inner = to_inner;
             let mut m = std::mem::take(&mut w.m);
             fold(&mut m, states, &mut w.folded);
-            acc = Some(match &acc {
-                Some(a) => chain(&m, a, states, states, n_cols),
+            acc = Some(match acc.take() {
+                Some(a) => {
+                    chain(&m, &a, states, n_cols, stacking, true, &mut w.folded);
+                    w.m = m;
+                    std::mem::replace(&mut w.folded, a)
+                }
                 None => m,
             });
         }
@@ -1821,6 +1901,84 @@ mod tests {
         // Rows 0 and 2 share a panel over their two columns; rows 1 and 3
         // read only their own.
         assert_eq!(packed.work, 2 * 2 + 2 + 1);
+    }
+
+    /// Composing block lower-triangular Toeplitz maps (three blocks of two
+    /// DOFs, two inputs) gives their plain product, whether all of a row's
+    /// blocks are summed or only block 0's, and the two the same bits; a
+    /// general row (not Toeplitz) composes to its plain product too.
+    #[test]
+    fn chain_composes_block_toeplitz_maps() {
+        use rand::{RngExt, SeedableRng};
+        let (per, n, inputs) = (2usize, 3usize, 2usize);
+        let dofs = per * n;
+        let (states, cols) = (2 * dofs, 2 * dofs + inputs);
+        let stacking = Stacking { dofs, per };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut toeplitz = || {
+            let blocks: Vec<Vec<f64>> = (0..n)
+                .map(|_| {
+                    (0..4 * per * per)
+                        .map(|_| rng.random_range(-1.0..1.0))
+                        .collect()
+                })
+                .collect();
+            let mut m = vec![0.0; states * cols];
+            for k in 0..n {
+                for i in 0..2 * per {
+                    let r = coordinate_row(dofs, per, k, i);
+                    for b in 0..=k {
+                        for j in 0..2 * per {
+                            let c = coordinate_row(dofs, per, b, j);
+                            m[r * cols + c] = blocks[k - b][i * 2 * per + j];
+                        }
+                    }
+                    for c in states..cols {
+                        m[r * cols + c] = rng.random_range(-1.0..1.0);
+                    }
+                }
+            }
+            m
+        };
+        let (next, acc) = (toeplitz(), toeplitz());
+        let plain = |a: &[f64], rows: usize| {
+            let mut p = vec![0.0; rows * cols];
+            for r in 0..rows {
+                for c in 0..cols {
+                    let through: f64 = (0..states)
+                        .map(|s| a[r * cols + s] * acc[s * cols + c])
+                        .sum();
+                    let own = if c >= states { a[r * cols + c] } else { 0.0 };
+                    p[r * cols + c] = through + own;
+                }
+            }
+            p
+        };
+        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-14);
+        let expected = plain(&next, states);
+        let (mut shifted, mut full) = (Vec::new(), Vec::new());
+        chain(&next, &acc, states, cols, stacking, true, &mut shifted);
+        chain(&next, &acc, states, cols, stacking, false, &mut full);
+        assert!(
+            close(&shifted, &expected),
+            "the Toeplitz shortcut is the product"
+        );
+        assert!(close(&full, &expected), "the full sum is the product");
+        assert!(
+            shifted
+                .iter()
+                .zip(&full)
+                .all(|(a, b)| a.to_bits() == b.to_bits() || *a == 0.0 && *b == 0.0),
+            "the same bits either way"
+        );
+        // Output rows reading every block: no Toeplitz shortcut.
+        let rows: Vec<f64> = (0..2 * cols).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut out = Vec::new();
+        chain(&rows, &acc, 2, cols, stacking, false, &mut out);
+        assert!(
+            close(&out, &plain(&rows, 2)),
+            "output rows compose to the product"
+        );
     }
 
     /// Free bridge modes are found as their own two-state components, and
