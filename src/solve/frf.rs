@@ -17,8 +17,7 @@ use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
 use super::step_map::{
-    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, piece_of, stride_of, tabulate,
-    zeroed,
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
 };
 use crate::model::operator::{RowSink, Rows};
 use crate::model::{Configuration, Excitation, Observable, System};
@@ -551,16 +550,7 @@ pub fn exact_maps(
         };
         UnitSystem::new(sys, system, observables, Vec::new())
     };
-    let method = Method::Exact;
-    tabulate(
-        sys,
-        schedule,
-        make,
-        stride_of(method),
-        piece_of(method),
-        max_hz,
-        parallel,
-    )
+    tabulate(sys, schedule, make, Method::Exact, max_hz, parallel)
 }
 
 /// [`solve_exact`] through the tabulated maps of [`exact_maps`] (the same

@@ -91,8 +91,7 @@ pub fn fold(
     assert!(wheels > 0 && k > 0, "inputs to fold");
     let n = l.len() / k;
     let (from, to) = (states + n * wheels, states + k * wheels);
-    out.clear();
-    out.resize(rows * to, 0.0);
+    let out = super::step_map::zeroed(out, rows * to);
     for (src, dst) in m
         .chunks_exact(from)
         .zip(out.chunks_exact_mut(to))

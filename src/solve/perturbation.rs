@@ -24,8 +24,7 @@ use super::march;
 use super::rk4::Staged;
 use super::schedule::Schedule;
 use super::step_map::{
-    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, piece_of, stride_of, tabulate,
-    zeroed,
+    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
 };
 use crate::model::operator::RowSink;
 use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
@@ -652,8 +651,7 @@ fn series_maps(
         UnitSystem::new(sys, series, observables, scratch)
     };
     let method = Method::Perturbation { order };
-    let (stride, piece) = (stride_of(method), piece_of(method));
-    tabulate(sys, schedule, make, stride, piece, max_hz, parallel)
+    tabulate(sys, schedule, make, method, max_hz, parallel)
 }
 
 /// [`solve_perturbation`] through the maps of [`perturbation_maps`] (the
@@ -714,7 +712,7 @@ mod tests {
         // crossings inside strides, and a short last stride.
         let grid = TimeGrid::new(0.52, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        let stride = stride_of(Method::Perturbation { order: 2 });
+        let stride = super::super::step_map::stride_of(Method::Perturbation { order: 2 });
         assert_ne!(grid.steps % stride, 0, "a short last stride");
         assert!(
             (0..grid.steps).any(|n| n % stride != 0 && sch.intervals[n].len() > 2),

@@ -40,6 +40,7 @@
 //! per wheel and stage time of a piece), whose maps, folded onto the
 //! stride's nodes, are composed: `[Φ | Γ]_{n→n+2p} = Φ_{p} [Φ | Γ]_{n→n+p}
 //! + [0 | Γ_p]`, and likewise the output rows at the output times inside.
+//!
 //! The perturbation series' maps are block lower-triangular Toeplitz over
 //! its orders, and so are their products: only the first block column of
 //! a product is summed, the others are copies of it.
@@ -399,8 +400,7 @@ fn chain(
     out: &mut Vec<f64>,
 ) {
     let (states, per) = (2 * stacking.dofs, stacking.per);
-    out.clear();
-    out.resize(rows * cols, 0.0);
+    let out = zeroed(out, rows * cols);
     for (dst, src) in out
         .chunks_exact_mut(cols)
         .zip(next.chunks_exact(cols))
@@ -472,7 +472,7 @@ pub(crate) fn stride_of(method: Method) -> usize {
 }
 
 /// Output intervals `method`'s tabulation runs through RK4 at a time.
-pub(crate) fn piece_of(method: Method) -> usize {
+fn piece_of(method: Method) -> usize {
     match method {
         Method::Exact => PIECE,
         Method::Perturbation { .. } => SERIES_PIECE,
@@ -990,7 +990,6 @@ pub fn tabulation_pays(
     let piece = piece_of(method);
     for (ivs, times) in strides(schedule, stride_of(method), tol) {
         let substeps: Vec<Substep> = schedule.intervals[ivs.clone()].concat();
-        let d = schedule.grid.time(ivs.end) - schedule.grid.time(ivs.start);
         let stage_inputs = (wheels * times.len()) as f64;
         let piece_inputs = ivs
             .clone()
@@ -1001,13 +1000,13 @@ pub fn tabulation_pays(
             })
             .max()
             .unwrap_or(0) as f64;
-        let n_nodes = nodes::needed(max_omega, d);
         // Folded onto nodes, the inputs are fewer, but an inner output time
         // reads all of them instead of (on average) half.
-        let (inputs, inner_inputs) = match n_nodes < times.len() {
-            true => ((wheels * n_nodes) as f64, (wheels * n_nodes) as f64),
-            false => (stage_inputs, stage_inputs / 2.0),
-        };
+        let (inputs, inner_inputs) =
+            match stride_nodes(max_omega, &ivs, schedule.grid.step, times.len()) {
+                Some(k) => ((wheels * k) as f64, (wheels * k) as f64),
+                None => (stage_inputs, stage_inputs / 2.0),
+            };
         let stages = substeps.len() as f64 * 4.0;
         let inner = (ivs.len() - 1) as f64;
         match method {
@@ -1047,6 +1046,20 @@ pub fn tabulation_pays(
     let lanes = 2.0 * freqs as f64;
     let share = 1.0 - TABULATION_OVERHEAD * padded(tab_lanes as usize) as f64 / lanes;
     share > 0.0 && dense <= DENSE_ADVANTAGE * share * sparse && stored * 8.0 <= MAP_BUDGET
+}
+
+/// The Chebyshev nodes the stride of output intervals `ivs` (output step
+/// `step`, `stage_times` distinct stage times) carries its input at for a
+/// band up to `max_omega` rad/s ([`nodes::needed`]), when they are fewer
+/// than its stage times; `None` when the stage times are kept.
+fn stride_nodes(
+    max_omega: f64,
+    ivs: &std::ops::Range<usize>,
+    step: f64,
+    stage_times: usize,
+) -> Option<usize> {
+    let k = nodes::needed(max_omega, ivs.len() as f64 * step);
+    (k < stage_times).then_some(k)
 }
 
 /// The top of the band `freqs_hz` (Hz): what the maps of its solves are
@@ -1185,19 +1198,19 @@ fn spread<W, T: Send>(
 }
 
 /// Tabulates the step and output maps of `system` (made by `make`, one per
-/// worker) over `schedule`, in strides of `stride` output intervals
-/// ([`stride_of`] the method) tabulated by RK4 in pieces of `piece`
-/// ([`piece_of`]), for frequencies up to `max_hz`; with `parallel`, on as
-/// many threads as the current rayon pool has.
+/// worker) over `schedule` for `method`, in strides of [`stride_of`] it
+/// output intervals tabulated by RK4 in pieces of [`piece_of`] it, for
+/// frequencies up to `max_hz`; with `parallel`, on as many threads as the
+/// current rayon pool has.
 pub(crate) fn tabulate<S: Tabulable>(
     sys: &System,
     schedule: &Schedule,
     make: impl Fn() -> S + Sync,
-    stride: usize,
-    piece: usize,
+    method: Method,
     max_hz: f64,
     parallel: bool,
 ) -> StepMaps {
+    let (stride, piece) = (stride_of(method), piece_of(method));
     let probe = make();
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
     let n_blocks = probe.blocks();
@@ -1216,8 +1229,6 @@ pub(crate) fn tabulate<S: Tabulable>(
         .iter()
         .map(|r| schedule.grid.time(r.start))
         .collect();
-    // Each stride's input times: its Chebyshev nodes where they are fewer
-    // than its stage times, with the stage columns' weights onto them.
     // Each stride's input times, as offsets from its start: its Chebyshev
     // nodes where they are fewer than its stage times (`folded`), else
     // those. The nodes' offsets are computed as such, not as differences
@@ -1227,14 +1238,12 @@ pub(crate) fn tabulate<S: Tabulable>(
         .iter()
         .zip(&times)
         .zip(&starts)
-        .map(|((r, ts), &t0)| {
-            let d = r.len() as f64 * step;
-            let k = nodes::needed(max_omega, d);
-            match k < ts.len() {
-                true => (nodes::chebyshev(k, d), true),
-                false => (ts.iter().map(|&t| t - t0).collect(), false),
-            }
-        })
+        .map(
+            |((r, ts), &t0)| match stride_nodes(max_omega, r, step, ts.len()) {
+                Some(k) => (nodes::chebyshev(k, r.len() as f64 * step), true),
+                None => (ts.iter().map(|&t| t - t0).collect(), false),
+            },
+        )
         .unzip();
     let max_inputs = offsets.iter().map(Vec::len).max().unwrap_or(0) * wheels;
     let (patterns, pattern_of) = offset_patterns(&offsets, tol);
@@ -1248,7 +1257,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     };
     let block: Vec<u32> = (0..states + max_inputs)
         .map(|c| match c < states {
-            true => ((c % dofs) / per_block) as u32,
+            true => stacking.block_of(c) as u32,
             false => n_blocks as u32,
         })
         .collect();
@@ -1471,11 +1480,10 @@ pub(crate) fn tabulate<S: Tabulable>(
             let ends = if last { piece.len() - 1 } else { piece.len() };
             for (q, to_n) in to_inner.iter().enumerate().take(ends) {
                 let mut m = inner_dense(w, piece.start + q + 1, ts_p, to_n);
-                fold(&mut m, output_rows, &mut Vec::new());
+                fold(&mut m, output_rows, &mut w.folded);
                 if let Some(a) = &acc {
-                    let mut out = Vec::new();
-                    chain(&m, a, output_rows, n_cols, stacking, false, &mut out);
-                    m = out;
+                    chain(&m, a, output_rows, n_cols, stacking, false, &mut w.folded);
+                    std::mem::swap(&mut m, &mut w.folded);
                 }
                 inner_rows.push(m);
             }
