@@ -88,6 +88,24 @@ pub fn fold(
     k: usize,
     out: &mut Vec<f64>,
 ) {
+    // Compiled for the CPU's widest vectors (the same plain products in
+    // the same order on every path).
+    crate::simd::widest(
+        #[inline(always)]
+        || fold_in(m, rows, states, wheels, l, k, out),
+    )
+}
+
+#[inline(always)]
+fn fold_in(
+    m: &[f64],
+    rows: usize,
+    states: usize,
+    wheels: usize,
+    l: &[f64],
+    k: usize,
+    out: &mut Vec<f64>,
+) {
     assert!(wheels > 0 && k > 0, "inputs to fold");
     let n = l.len() / k;
     let (from, to) = (states + n * wheels, states + k * wheels);

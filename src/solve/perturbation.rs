@@ -125,9 +125,10 @@ impl AveragedContact {
         AveragedContact { dofs, rows, row_of }
     }
 
-    /// Rows (of one block) of scratch [`Self::differences_block`] fills.
+    /// Rows (of one block) of scratch [`Self::differences_block`] and
+    /// [`Self::products_block`] fill.
     fn scratch_rows(&self) -> usize {
-        2 * self.dofs.len()
+        2 * self.dofs.len() + self.rows.len()
     }
 
     /// `u_prev − u`, `v_prev − v` of the touched DOFs on one block into rows
@@ -177,14 +178,64 @@ impl AveragedContact {
     fn product_row<const W: usize>(&self, r: usize, diff: &[f64]) -> [f64; W] {
         let nd = self.dofs.len();
         let mut acc = [0.0; W];
-        for &(p, c, k) in &self.rows[r].1 {
+        for &e in &self.rows[r].1 {
             lane_barrier();
-            let (du, dv) = (*row::<W>(diff, p, W), *row::<W>(diff, nd + p, W));
-            for l in 0..W {
-                acc[l] = c.mul_add(dv[l], k.mul_add(du[l], acc[l]));
-            }
+            entry::<W>(e, nd, diff, &mut acc);
         }
         acc
+    }
+
+    /// Every row of `C̄_c Δv + K̄_c Δu` (the differences in the first
+    /// `2·dofs` rows of `scratch`) into the rows after them, row `r` at
+    /// `2·dofs + r`: each summed as [`Self::product_row`] sums it, four
+    /// rows at a time. One row's sum is a chain of dependent multiply–adds;
+    /// four chains side by side keep the FMA units busy (the same
+    /// operations per row, so the same bits).
+    #[inline(always)]
+    // `j` steps through four rows' entries at once.
+    #[allow(clippy::needless_range_loop)]
+    fn products_block<const W: usize>(&self, scratch: &mut [f64]) {
+        const G: usize = 4;
+        let nd = self.dofs.len();
+        let (diff, prod) = scratch.split_at_mut(2 * nd * W);
+        let groups = self.rows.len() / G;
+        for g in 0..groups {
+            let rows: [&[(usize, f64, f64)]; G] =
+                std::array::from_fn(|q| &self.rows[g * G + q].1[..]);
+            let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
+            let mut acc = [[0.0; W]; G];
+            for j in 0..common {
+                lane_barrier();
+                for q in 0..G {
+                    entry::<W>(rows[q][j], nd, diff, &mut acc[q]);
+                }
+            }
+            for q in 0..G {
+                for &e in &rows[q][common..] {
+                    lane_barrier();
+                    entry::<W>(e, nd, diff, &mut acc[q]);
+                }
+                *row_mut::<W>(prod, g * G + q, W) = acc[q];
+            }
+        }
+        for r in groups * G..self.rows.len() {
+            *row_mut::<W>(prod, r, W) = self.product_row::<W>(r, diff);
+        }
+    }
+}
+
+/// `acc += c̄ Δv + k̄ Δu` for one entry `(p, c̄, k̄)` of a row of the
+/// averaged contact operator (`Δu`, `Δv` at rows `p`, `nd + p` of `diff`).
+#[inline(always)]
+fn entry<const W: usize>(
+    (p, c, k): (usize, f64, f64),
+    nd: usize,
+    diff: &[f64],
+    acc: &mut [f64; W],
+) {
+    let (du, dv) = (*row::<W>(diff, p, W), *row::<W>(diff, nd + p, W));
+    for l in 0..W {
+        acc[l] = c.mul_add(dv[l], k.mul_add(du[l], acc[l]));
     }
 }
 
@@ -273,6 +324,7 @@ impl<I> Series<'_, I> {
                 }
             }
             self.avg.differences_block::<W>(prev, uk, vk, s_in, diff);
+            self.avg.products_block::<W>(diff);
             // Order 0 is driven by the track (`+T` on the wheel, `−g·T` on
             // the modes), the others by `−C_c(t) ẏ_{k−1} − …` (`−F`, `+g·F`).
             let sign = if k == 0 { -1.0 } else { 1.0 };
@@ -315,11 +367,12 @@ impl<I> Series<'_, I> {
         }
     }
 
-    /// `t += (C̄_c Δv + K̄_c Δu)_d` when DOF `d` has a row of the product.
+    /// `t += (C̄_c Δv + K̄_c Δu)_d` when DOF `d` has a row of the product
+    /// ([`AveragedContact::products_block`]'s rows after the differences).
     #[inline(always)]
     fn add_product<const W: usize>(&self, d: usize, diff: &[f64], t: &mut [f64; W]) {
         if let Some(r) = self.avg.row_of[d] {
-            let acc = self.avg.product_row::<W>(r, diff);
+            let acc = *row::<W>(diff, 2 * self.avg.dofs.len() + r, W);
             for l in 0..W {
                 t[l] += acc[l];
             }
@@ -739,5 +792,39 @@ mod tests {
         for (a, b) in lane_figs.term_max.iter().zip(&tab_figs.term_max) {
             assert!((a - b).abs() <= 1e-10 * a.abs().max(1e-300), "{a} {b}");
         }
+    }
+
+    /// Four rows at a time give each row's sum with exactly
+    /// [`AveragedContact::product_row`]'s bits: on the paper case's averaged
+    /// contact (rows of unequal lengths, a partial last group) and at both
+    /// block widths.
+    #[test]
+    fn interleaved_products_are_the_rows_sums() {
+        let sys = paper_system();
+        let (cbar, kbar) = averaged_contact(&sys, 2.0);
+        let avg = AveragedContact::new(&cbar, &kbar);
+        let lens: Vec<usize> = avg.rows.iter().map(|r| r.1.len()).collect();
+        assert!(
+            !lens.len().is_multiple_of(4),
+            "a partial last group: {lens:?}"
+        );
+        assert!(lens.iter().any(|&l| l != lens[0]), "rows of unequal length");
+        fn check<const W: usize>(avg: &AveragedContact) {
+            let nd = avg.dofs.len();
+            let mut scratch = vec![0.0; avg.scratch_rows() * W];
+            for (i, x) in scratch[..2 * nd * W].iter_mut().enumerate() {
+                *x = ((i * 7919) % 1013) as f64 / 97.0 - 5.0;
+            }
+            avg.products_block::<W>(&mut scratch);
+            for r in 0..avg.rows.len() {
+                let want = avg.product_row::<W>(r, &scratch[..2 * nd * W]);
+                let got = &scratch[(2 * nd + r) * W..][..W];
+                for l in 0..W {
+                    assert_eq!(got[l].to_bits(), want[l].to_bits(), "row {r} lane {l}");
+                }
+            }
+        }
+        check::<BLOCK>(&avg);
+        check::<1>(&avg);
     }
 }

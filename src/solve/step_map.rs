@@ -41,6 +41,10 @@
 //! stride's nodes, are composed: `[Φ | Γ]_{n→n+2p} = Φ_{p} [Φ | Γ]_{n→n+p}
 //! + [0 | Γ_p]`, and likewise the output rows at the output times inside.
 //!
+//! The output rows at a piece's inner output times are made as RK4 passes
+//! them, straight from its lanes (`shifted_row`), so no map to an inner
+//! time is held.
+//!
 //! The perturbation series' maps are block lower-triangular Toeplitz over
 //! its orders, and so are their products: only the first block column of
 //! a product is summed, the others are copies of it.
@@ -50,6 +54,11 @@
 //! wheel on it is a set of free oscillators, two states each), rows are
 //! packed in panels of up to [`panel_rows`] rows within a component, and each
 //! panel lists only the operand rows it reads.
+//!
+//! The stepping reads one block of lanes from many state rows at once, so
+//! its buffers' rows are an odd number of cache lines apart (`row_stride`):
+//! at 32 frequencies' 64 lanes, 8 lines, every row's block fell into the
+//! same 16 of L1's 64 sets.
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -260,25 +269,27 @@ impl Packed {
         (self.rows.len() + self.tiles.len()) * 4 + self.panels.len() * 20
     }
 
-    /// `out[row] = Σ coef · x[op]` for lanes `first .. first + W` (rows of
-    /// stride `stride` in both buffers), the tiles in `pool`.
+    /// `out[row] = Σ coef · x[op]` for lanes `first .. first + W`: rows of
+    /// stride `stride` in `x` and `out_stride` in `out`, the tiles in `pool`.
     #[inline(always)]
     fn apply<const W: usize>(
         &self,
         pool: &Pool,
         x: &[f64],
-        out: &mut [f64],
         stride: usize,
+        out: &mut [f64],
+        out_stride: usize,
         first: usize,
     ) {
+        let s = (stride, out_stride);
         for p in &self.panels {
             match p.n_rows {
-                6 => self.panel::<6, W>(pool, p, x, out, stride, first),
-                5 => self.panel::<5, W>(pool, p, x, out, stride, first),
-                4 => self.panel::<4, W>(pool, p, x, out, stride, first),
-                3 => self.panel::<3, W>(pool, p, x, out, stride, first),
-                2 => self.panel::<2, W>(pool, p, x, out, stride, first),
-                _ => self.panel::<1, W>(pool, p, x, out, stride, first),
+                6 => self.panel::<6, W>(pool, p, x, out, s, first),
+                5 => self.panel::<5, W>(pool, p, x, out, s, first),
+                4 => self.panel::<4, W>(pool, p, x, out, s, first),
+                3 => self.panel::<3, W>(pool, p, x, out, s, first),
+                2 => self.panel::<2, W>(pool, p, x, out, s, first),
+                _ => self.panel::<1, W>(pool, p, x, out, s, first),
             }
         }
     }
@@ -290,7 +301,7 @@ impl Packed {
         p: &PanelHead,
         x: &[f64],
         out: &mut [f64],
-        stride: usize,
+        (stride, out_stride): (usize, usize),
         first: usize,
     ) {
         let x = &x[first..];
@@ -319,7 +330,7 @@ impl Packed {
         let rows = &self.rows[p.rows as usize..][..R];
         let out = &mut out[first..];
         for r in 0..R {
-            *row_mut::<W>(out, rows[r] as usize, stride) = acc[r];
+            *row_mut::<W>(out, rows[r] as usize, out_stride) = acc[r];
         }
     }
 }
@@ -336,16 +347,30 @@ struct StepMap {
     inner: Vec<Packed>,
 }
 
-/// `out = on_state · to_n` for one output row (`to_n` row-major, a row
-/// per state): the row's states summed in order, its zeros skipped (an
-/// output reads only a few states, in the natural basis).
-fn compose_row(on_state: &[f64], to_n: &[f64], out: &mut [f64]) {
-    out.fill(0.0);
-    for (&c, src) in on_state.iter().zip(to_n.chunks_exact(out.len())) {
-        if c != 0.0 {
-            out.iter_mut().zip(src).for_each(|(o, &x)| *o += c * x);
-        }
-    }
+/// `out = on_state · T` for one output row, row `s` of `T` written into
+/// `row` by `row_of(s, row)`: the row's states summed in order, its zeros
+/// skipped (an output reads only a few states, in the natural basis, so
+/// only those rows of `T` are made).
+fn compose_row(
+    on_state: &[f64],
+    mut row_of: impl FnMut(usize, &mut [f64]),
+    row: &mut [f64],
+    out: &mut [f64],
+) {
+    // Compiled for the CPU's widest vectors: each entry's sum is the same
+    // plain products in the same order on every path.
+    crate::simd::widest(
+        #[inline(always)]
+        || {
+            out.fill(0.0);
+            for (s, &c) in on_state.iter().enumerate() {
+                if c != 0.0 {
+                    row_of(s, row);
+                    out.iter_mut().zip(&*row).for_each(|(o, &x)| *o += c * x);
+                }
+            }
+        },
+    )
 }
 
 impl StepMap {
@@ -391,6 +416,24 @@ impl Stacking {
 /// makes them, and so their product), only block 0's state columns are
 /// summed, and block `b`'s are block 0's of the rows `b` blocks up.
 fn chain(
+    next: &[f64],
+    acc: &[f64],
+    rows: usize,
+    cols: usize,
+    stacking: Stacking,
+    toeplitz: bool,
+    out: &mut Vec<f64>,
+) {
+    // Compiled for the CPU's widest vectors (the same plain products in
+    // the same order on every path).
+    crate::simd::widest(
+        #[inline(always)]
+        || chain_in(next, acc, rows, cols, stacking, toeplitz, out),
+    )
+}
+
+#[inline(always)]
+fn chain_in(
     next: &[f64],
     acc: &[f64],
     rows: usize,
@@ -715,6 +758,15 @@ fn padded(n: usize) -> usize {
     n.div_ceil(BLOCK) * BLOCK
 }
 
+/// Row stride (in lanes) of the stepping's state buffers for `lanes`
+/// lanes: whole cache lines, an odd number of them. The kernel reads a
+/// block of lanes from many rows at once; at a stride of a multiple of four
+/// lines those rows fall into a quarter of L1's sets and evict each other.
+fn row_stride(lanes: usize) -> usize {
+    const LINE: usize = 8;
+    (lanes.div_ceil(LINE) | 1) * LINE
+}
+
 /// Row of the state of block `k` (of `per` DOFs) holding its basis
 /// coordinate `j` (`u` coordinates first, then `v`), in a stacked state of
 /// `dofs` DOFs whose `u` rows come first: also the map column of that
@@ -783,26 +835,38 @@ fn shifted_map(
     let states = 2 * dofs;
     // Every entry is written below: the old contents need no clearing.
     m.resize(states * n_cols, 0.0);
-    for r in 0..states {
-        let (x, q) = if r < dofs { (u, r) } else { (v, r - dofs) };
-        let dst = &mut m[r * n_cols..(r + 1) * n_cols];
-        // Block b's units drive row q's block through block q/per_block − b
-        // of block 0's response; the blocks above q's are zero.
-        for b in 0..=q / per_block {
-            let src = &x[(q - b * per_block) * lanes..];
-            for unit in 0..2 {
-                let c = unit * dofs + b * per_block;
-                dst[c..c + per_block]
-                    .copy_from_slice(&src[unit * per_block..(unit + 1) * per_block]);
-            }
-        }
-        let above = (q / per_block + 1) * per_block;
-        for unit in 0..2 {
-            dst[unit * dofs + above..(unit + 1) * dofs].fill(0.0);
-        }
-        let inputs = &x[q * lanes + 2 * per_block..];
-        dst[states..].copy_from_slice(&inputs[..n_cols - states]);
+    for (r, dst) in m.chunks_exact_mut(n_cols).enumerate() {
+        shifted_row(u, v, dofs, per_block, lanes, r, dst);
     }
+}
+
+/// Row `r` of [`shifted_map`]'s map into `dst` (its `n_cols` entries).
+fn shifted_row(
+    u: &[f64],
+    v: &[f64],
+    dofs: usize,
+    per_block: usize,
+    lanes: usize,
+    r: usize,
+    dst: &mut [f64],
+) {
+    let states = 2 * dofs;
+    let (x, q) = if r < dofs { (u, r) } else { (v, r - dofs) };
+    // Block b's units drive row q's block through block q/per_block − b
+    // of block 0's response; the blocks above q's are zero.
+    for b in 0..=q / per_block {
+        let src = &x[(q - b * per_block) * lanes..];
+        for unit in 0..2 {
+            let c = unit * dofs + b * per_block;
+            dst[c..c + per_block].copy_from_slice(&src[unit * per_block..(unit + 1) * per_block]);
+        }
+    }
+    let above = (q / per_block + 1) * per_block;
+    for unit in 0..2 {
+        dst[unit * dofs + above..(unit + 1) * dofs].fill(0.0);
+    }
+    let n_inputs = dst.len() - states;
+    dst[states..].copy_from_slice(&x[q * lanes + 2 * per_block..][..n_inputs]);
 }
 
 /// A tabulating worker's system, integrator and buffers.
@@ -814,11 +878,8 @@ struct Worker<S> {
     m: Vec<f64>,
     /// `m` with its inputs folded onto the stride's nodes.
     folded: Vec<f64>,
-    /// The dense maps to the state at a piece's inner output times (and,
-    /// for a piece before a stride's last, at its end): rows in the natural
-    /// coordinates, columns in the basis. Kept between pieces; the first
-    /// `intervals − 1` (or `intervals`) are the current piece's.
-    inner: Vec<Vec<f64>>,
+    /// One row of the map to the state at an inner output time.
+    row: Vec<f64>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
 }
@@ -1153,8 +1214,9 @@ enum Tabulated {
 }
 
 /// `[work(w, 0), …, work(w, n − 1)]` on `threads` scoped threads, each with
-/// its own `init()` state, items claimed in small batches from a shared
-/// counter.
+/// its own `init()` state, items claimed one at a time from a shared
+/// counter: an item is a whole stride's maps (milliseconds), so a batch of
+/// them would leave the other threads idle at the end.
 ///
 /// Plain threads, not rayon: a caller may tabulate inside a rayon job while
 /// other jobs of the same pool wait for the result, and a rayon join here
@@ -1166,19 +1228,16 @@ fn spread<W, T: Send>(
     work: impl Fn(&mut W, usize) -> T + Sync,
 ) -> Vec<T> {
     use std::sync::atomic::{AtomicUsize, Ordering};
-    const BATCH: usize = 16;
     let next = AtomicUsize::new(0);
     let run = || {
         let mut w = init();
         let mut done = Vec::new();
         loop {
-            let start = next.fetch_add(BATCH, Ordering::Relaxed);
-            if start >= n {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= n {
                 break done;
             }
-            for i in start..(start + BATCH).min(n) {
-                done.push((i, work(&mut w, i)));
-            }
+            done.push((i, work(&mut w, i)));
         }
     };
     let mut all: Vec<(usize, T)> = if threads <= 1 {
@@ -1282,19 +1341,22 @@ pub(crate) fn tabulate<S: Tabulable>(
         v: Vec::new(),
         m: Vec::new(),
         folded: Vec::new(),
-        inner: Vec::new(),
+        row: Vec::new(),
         local: Pool::default(),
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
-    // (the natural one without) into `w.m`, and the maps to the state at
-    // each output time inside them (and with `with_end` at their end) into
-    // `w.inner` (rows in the natural coordinates, columns in `basis`);
-    // returns their columns.
+    // (the natural one without) into `w.m`; returns its columns. At each
+    // output time inside them (and with `with_end` at their end), the
+    // `k`-th, calls `at_inner(w, k, lanes)` with the map to the state
+    // there in the worker's lanes `w.u`, `w.v` (`lanes` of them, rows in
+    // the natural coordinates and columns in `basis`: [`shifted_row`]).
+    type AtInner<'a, W> = &'a mut dyn FnMut(&mut W, usize, usize);
     let dense_map = |w: &mut Worker<S>,
                      ivs: std::ops::Range<usize>,
                      ts: &[f64],
                      basis: Option<&BlockBasis>,
-                     with_end: bool| {
+                     with_end: bool,
+                     at_inner: AtInner<'_, Worker<S>>| {
         let n_cols = states + ts.len() * wheels;
         let units = 2 * per_block;
         let lanes = padded(units + ts.len() * wheels);
@@ -1312,18 +1374,9 @@ pub(crate) fn tabulate<S: Tabulable>(
             }
         };
         let len = ivs.len();
-        let natural = |w: &mut Worker<S>, k: usize| {
-            // Rows in the natural coordinates, whatever the basis: the
-            // output rows they meet read only a few of them.
-            if w.inner.len() < k {
-                w.inner.push(Vec::new());
-            }
-            let m = &mut w.inner[k - 1];
-            shifted_map(&w.u, &w.v, dofs, per_block, lanes, n_cols, m);
-        };
         for (k, n) in ivs.enumerate() {
             if k > 0 {
-                natural(w, k);
+                at_inner(w, k, lanes);
             }
             for &sub in &schedule.intervals[n] {
                 // An input lane is at rest until its stage time: the
@@ -1335,7 +1388,7 @@ pub(crate) fn tabulate<S: Tabulable>(
             }
         }
         if with_end {
-            natural(w, len);
+            at_inner(w, len, lanes);
         }
         finish(&mut w.u, &mut w.v, &mut w.m);
         n_cols
@@ -1350,7 +1403,7 @@ pub(crate) fn tabulate<S: Tabulable>(
                 .find(|&n| schedule.intervals[n].len() == schedule.substeps)
                 .unwrap_or(0);
             let ts = stage_times(&schedule.intervals[n], tol);
-            let n_cols = dense_map(&mut w, n..n + 1, &ts, None, false);
+            let n_cols = dense_map(&mut w, n..n + 1, &ts, None, false, &mut |_, _, _| {});
             let at = |i, j| {
                 let r = coordinate_row(dofs, per_block, 0, i);
                 w.m[r * n_cols + coordinate_row(dofs, per_block, 0, j)]
@@ -1410,17 +1463,22 @@ pub(crate) fn tabulate<S: Tabulable>(
     };
     // Output time `n` inside a stride, from the state at the start of the
     // piece `ts` (stage times) it falls in and that piece's inputs: its
-    // rows times `to_n`, the map to the state at `t_n`, and its track input
-    // the piece's input at `t_n`.
-    let inner_dense = |w: &mut Worker<S>, n: usize, ts: &[f64], to_n: &[f64]| {
+    // rows times the map to the state at `t_n` (in the worker's `lanes`
+    // lanes, [`shifted_row`]'s rows), and its track input the piece's
+    // input at `t_n`. Rows in the natural coordinates, whatever the basis:
+    // the output rows read only a few of them.
+    let inner_dense = |w: &mut Worker<S>, n: usize, ts: &[f64], lanes: usize| {
         let o = output_dense(w, n, true);
         let j = stage_index(ts, schedule.grid.time(n), tol)
             .expect("an inner output time is a stage time of its stride");
         let cols = states + ts.len() * wheels;
         let mut m = vec![0.0; output_rows * cols];
+        let (u, v) = (&w.u, &w.v);
+        let to_n = |s: usize, dst: &mut [f64]| shifted_row(u, v, dofs, per_block, lanes, s, dst);
+        let row_buf = zeroed(&mut w.row, cols);
         for r in 0..output_rows {
             let row = &mut m[r * cols..(r + 1) * cols];
-            compose_row(&o[r * out_cols..][..states], to_n, row);
+            compose_row(&o[r * out_cols..][..states], to_n, row_buf, row);
             for k in 0..wheels {
                 row[states + j * wheels + k] += o[r * out_cols + states + k];
             }
@@ -1467,7 +1525,6 @@ pub(crate) fn tabulate<S: Tabulable>(
                     &own
                 }
             };
-            dense_map(w, piece.clone(), ts_p, basis.as_ref(), !last);
             // A lone piece keeps its stage times unless the nodes are fewer.
             let l = (pieces.len() > 1 || folded[i]).then(|| weights(ts_p));
             let fold = |m: &mut Vec<f64>, rows: usize, spare: &mut Vec<f64>| {
@@ -1476,18 +1533,18 @@ pub(crate) fn tabulate<S: Tabulable>(
                     std::mem::swap(m, spare);
                 }
             };
-            let to_inner = std::mem::take(&mut w.inner);
-            let ends = if last { piece.len() - 1 } else { piece.len() };
-            for (q, to_n) in to_inner.iter().enumerate().take(ends) {
-                let mut m = inner_dense(w, piece.start + q + 1, ts_p, to_n);
+            // The output rows at the piece's inner times (and at its end
+            // unless it is the last), made as the tabulation passes them.
+            let mut at_inner = |w: &mut Worker<S>, k: usize, lanes: usize| {
+                let mut m = inner_dense(w, piece.start + k, ts_p, lanes);
                 fold(&mut m, output_rows, &mut w.folded);
                 if let Some(a) = &acc {
                     chain(&m, a, output_rows, n_cols, stacking, false, &mut w.folded);
                     std::mem::swap(&mut m, &mut w.folded);
                 }
                 inner_rows.push(m);
-            }
-            w.inner = to_inner;
+            };
+            dense_map(w, piece.clone(), ts_p, basis.as_ref(), !last, &mut at_inner);
             let mut m = std::mem::take(&mut w.m);
             fold(&mut m, states, &mut w.folded);
             acc = Some(match acc.take() {
@@ -1620,13 +1677,16 @@ impl StepMaps {
             "every frequency within the band the maps were tabulated for"
         );
         let rows = self.states + self.max_inputs + self.wheels;
-        let mut x = vec![0.0; rows * lanes];
-        let mut y = vec![0.0; rows * lanes];
+        let ls = row_stride(lanes);
+        let mut x = vec![0.0; rows * ls];
+        let mut y = vec![0.0; rows * ls];
         let given = u.len() / lanes.max(1);
         match &self.v_inv {
             None => {
-                x[..given * lanes].copy_from_slice(u);
-                x[self.dofs * lanes..(self.dofs + given) * lanes].copy_from_slice(v);
+                for d in 0..given {
+                    x[d * ls..][..lanes].copy_from_slice(&u[d * lanes..][..lanes]);
+                    x[(self.dofs + d) * ls..][..lanes].copy_from_slice(&v[d * lanes..][..lanes]);
+                }
             }
             Some(v_inv) => {
                 let per = self.per_block;
@@ -1639,7 +1699,7 @@ impl StepMaps {
                     }
                     let z = v_inv * &s;
                     for (j, z) in z.iter().enumerate() {
-                        x[coordinate_row(self.dofs, per, 0, j) * lanes + l] = *z;
+                        x[coordinate_row(self.dofs, per, 0, j) * ls + l] = *z;
                     }
                 }
             }
@@ -1653,25 +1713,25 @@ impl StepMaps {
             || {
                 let mut n = 0;
                 for (i, out_map) in self.outputs.iter().enumerate() {
-                    input.write(phase.z(), None, &mut x[out_inputs * lanes..], lanes);
+                    input.write(phase.z(), None, &mut x[out_inputs * ls..], ls);
                     per_block!(lanes, |first, W| out_map
-                        .apply::<W>(&self.pool, &x, &mut out, lanes, first));
+                        .apply::<W>(&self.pool, &x, ls, &mut out, lanes, first));
                     observe(n, &out);
                     let Some(s) = self.steps.get(i) else { break };
                     input.write(
                         phase.z(),
                         Some(&rho[s.pattern]),
-                        &mut x[self.states * lanes..],
-                        lanes,
+                        &mut x[self.states * ls..],
+                        ls,
                     );
                     for (k, inner) in s.inner.iter().enumerate() {
                         per_block!(lanes, |first, W| inner
-                            .apply::<W>(&self.pool, &x, &mut out, lanes, first));
+                            .apply::<W>(&self.pool, &x, ls, &mut out, lanes, first));
                         observe(n + k + 1, &out);
                     }
                     per_block!(lanes, |first, W| s
                         .map
-                        .apply::<W>(&self.pool, &x, &mut y, lanes, first));
+                        .apply::<W>(&self.pool, &x, ls, &mut y, ls, first));
                     // The inputs are rewritten before every use, so only the
                     // state rows need to move to the next step's buffer.
                     std::mem::swap(&mut x, &mut y);
@@ -1742,17 +1802,18 @@ impl HarmonicInput {
         Phase::new(&self.omega, step)
     }
 
-    /// Writes `p_i(t)` (`z = e^{jωt}`) into rows `i` of `x` (stride `lanes`:
-    /// real parts in lanes `0..F`, imaginary parts in `F..2F`), or with
-    /// `rho`, `p_i(t + τ_j)` into rows `j·wheels + i`.
+    /// Writes `p_i(t)` (`z = e^{jωt}`) into rows `i` of `x` (row stride
+    /// `stride`: real parts in lanes `0..F`, imaginary parts in `F..2F`), or
+    /// with `rho`, `p_i(t + τ_j)` into rows `j·wheels + i`.
     #[inline(always)]
-    fn write(&self, z: &[Complex64], rho: Option<&[Complex64]>, x: &mut [f64], lanes: usize) {
+    fn write(&self, z: &[Complex64], rho: Option<&[Complex64]>, x: &mut [f64], stride: usize) {
         let (f, w) = (self.freqs(), self.wheels());
+        let lanes = 2 * f;
         for i in 0..w {
             let base = &self.base[i * f..][..f];
             match rho {
                 None => {
-                    let row = &mut x[i * lanes..][..lanes];
+                    let row = &mut x[i * stride..][..lanes];
                     for j in 0..f {
                         let p = base[j] * z[j];
                         row[j] = p.re;
@@ -1761,7 +1822,7 @@ impl HarmonicInput {
                 }
                 Some(rho) => {
                     for (k, rho) in rho.chunks_exact(f).enumerate() {
-                        let row = &mut x[(k * w + i) * lanes..][..lanes];
+                        let row = &mut x[(k * w + i) * stride..][..lanes];
                         for j in 0..f {
                             let p = base[j] * z[j] * rho[j];
                             row[j] = p.re;
@@ -1891,6 +1952,22 @@ mod tests {
     /// Rows go to one group per set of column blocks they read, so that no
     /// panel reads a block for rows that do not: four rows over blocks
     /// 0, 0, 1 and 2 of three columns each.
+    /// The stepping's row stride holds every lane in an odd number of
+    /// whole cache lines, the least such.
+    #[test]
+    fn row_stride_is_an_odd_number_of_lines() {
+        for lanes in 1..300 {
+            let s = row_stride(lanes);
+            assert!(
+                s >= lanes && s.is_multiple_of(8) && (s / 8) % 2 == 1,
+                "{lanes} lanes: {s}"
+            );
+            assert!(s < lanes + 16, "{lanes} lanes: {s} is not the least");
+        }
+        assert_eq!(row_stride(64), 72);
+        assert_eq!(row_stride(80), 88);
+    }
+
     #[test]
     fn rows_group_by_the_blocks_they_read() {
         let block = [0, 0, 0, 1, 1, 1, 2, 2, 2];
