@@ -70,7 +70,7 @@ use super::frf::StageSource;
 use super::nodes;
 use super::rk4::{Rk4, Staged};
 use super::schedule::{Schedule, Substep};
-use crate::model::operator::{BLOCK, per_block, row_mut};
+use crate::model::operator::{BLOCK, row_mut};
 use crate::model::{Configuration, Excitation, Observable, System};
 
 /// Rows per panel of the product kernel on the CPU it runs on: six rows
@@ -83,6 +83,48 @@ use crate::model::{Configuration, Excitation, Observable, System};
 /// 4.42 s against 3 rows' 582 ms / 3.79 s.
 pub fn panel_rows() -> usize {
     if crate::simd::has_avx512() { 6 } else { 3 }
+}
+
+/// Whether the stepping runs blocks of [`WIDE`] lanes (AVX-512: a panel's
+/// six rows of 32 lanes are 24 of its 32 registers, and every coefficient
+/// loaded serves four multiply–adds instead of two). Measured on a
+/// 2-core AVX-512 Xeon, 32 lanes instead of 16 took perturbation order 2's
+/// stepping from 851–853 ms to 736–764 ms on one thread and from 424–442
+/// ms to 379–384 ms on two (BENCHMARKS.md). With AVX2's 16 registers the
+/// accumulators would spill, so there it stays at [`BLOCK`].
+fn wide_blocks() -> bool {
+    crate::simd::has_avx512()
+}
+
+/// Lanes per block of the stepping on a CPU with [`wide_blocks`].
+const WIDE: usize = 2 * BLOCK;
+
+/// `per_block!` for the stepping: blocks of [`WIDE`] lanes first when
+/// `wide`, then of [`BLOCK`], then single lanes. Every lane's operations
+/// are the same whatever its block, so the block width does not change
+/// the bits.
+macro_rules! per_stepping_block {
+    ($lanes:expr, $wide:expr, |$first:ident, $w:ident| $body:expr) => {{
+        let lanes = $lanes;
+        let mut $first = 0;
+        if $wide {
+            while $first + WIDE <= lanes {
+                const $w: usize = WIDE;
+                $body;
+                $first += WIDE;
+            }
+        }
+        while $first + BLOCK <= lanes {
+            const $w: usize = BLOCK;
+            $body;
+            $first += BLOCK;
+        }
+        while $first < lanes {
+            const $w: usize = 1;
+            $body;
+            $first += 1;
+        }
+    }};
 }
 
 /// One panel: `n_rows` destination rows, summed over its tiles.
@@ -1669,7 +1711,19 @@ impl StepMaps {
         input: &HarmonicInput,
         u: &[f64],
         v: &[f64],
+        observe: impl FnMut(usize, &[f64]),
+    ) {
+        self.run_blocks(input, u, v, observe, wide_blocks());
+    }
+
+    /// [`Self::run`], in blocks of [`WIDE`] lanes where they fit if `wide`.
+    fn run_blocks(
+        &self,
+        input: &HarmonicInput,
+        u: &[f64],
+        v: &[f64],
         mut observe: impl FnMut(usize, &[f64]),
+        wide: bool,
     ) {
         let lanes = 2 * input.freqs();
         assert!(
@@ -1714,7 +1768,7 @@ impl StepMaps {
                 let mut n = 0;
                 for (i, out_map) in self.outputs.iter().enumerate() {
                     input.write(phase.z(), None, &mut x[out_inputs * ls..], ls);
-                    per_block!(lanes, |first, W| out_map
+                    per_stepping_block!(lanes, wide, |first, W| out_map
                         .apply::<W>(&self.pool, &x, ls, &mut out, lanes, first));
                     observe(n, &out);
                     let Some(s) = self.steps.get(i) else { break };
@@ -1725,11 +1779,11 @@ impl StepMaps {
                         ls,
                     );
                     for (k, inner) in s.inner.iter().enumerate() {
-                        per_block!(lanes, |first, W| inner
+                        per_stepping_block!(lanes, wide, |first, W| inner
                             .apply::<W>(&self.pool, &x, ls, &mut out, lanes, first));
                         observe(n + k + 1, &out);
                     }
-                    per_block!(lanes, |first, W| s
+                    per_stepping_block!(lanes, wide, |first, W| s
                         .map
                         .apply::<W>(&self.pool, &x, ls, &mut y, ls, first));
                     // The inputs are rewritten before every use, so only the
@@ -1966,6 +2020,39 @@ mod tests {
         }
         assert_eq!(row_stride(64), 72);
         assert_eq!(row_stride(80), 88);
+    }
+
+    /// The stepping gives the same bits in blocks of 32, 16 and single
+    /// lanes: 27 frequencies are one block of 32 lanes, one of 16 and 6
+    /// single lanes, or three of 16 and 6.
+    #[test]
+    fn block_width_does_not_change_the_bits() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.1, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let obs = outputs(&sys);
+        let freqs: Vec<f64> = (0..27).map(|j| 0.5 + 2.1 * j as f64).collect();
+        let maps = exact_maps(&sys, &sch, &obs, freqs[26], false);
+        let input = HarmonicInput::new(&sys, &freqs);
+        let (u, v) = crate::solve::frf::initial_state(&sys, &freqs);
+        let run = |wide| {
+            let mut seen = Vec::new();
+            maps.run_blocks(
+                &input,
+                &u,
+                &v,
+                |n, rows| seen.push((n, rows.to_vec())),
+                wide,
+            );
+            seen
+        };
+        let (narrow, wide) = (run(false), run(true));
+        assert_eq!(narrow.len(), grid.len());
+        for ((n, a), (m, b)) in narrow.iter().zip(&wide) {
+            assert_eq!(n, m);
+            let same = a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(same, "output time {n}");
+        }
     }
 
     #[test]
