@@ -40,8 +40,11 @@ pub const MC_BATCH: u64 = 64;
 
 /// Frequencies per FRF chunk: enough lanes for the vector units, small
 /// enough that a chunk's state stays in cache and the chunks keep every
-/// worker busy.
-pub const FRF_CHUNK: usize = 32;
+/// worker busy. Each chunk streams the whole set of step maps from memory
+/// once: 64 frequencies (four 32-lane blocks on AVX-512) instead of 32
+/// took the paper case's perturbation run from 0.96–1.08 s to 0.88–1.00 s
+/// on a 2-core Xeon (BENCHMARKS.md, session 12).
+pub const FRF_CHUNK: usize = 64;
 
 /// What a job computes.
 #[derive(Debug, Clone, PartialEq)]
