@@ -92,44 +92,33 @@ pub fn fold(
     // the same order on every path).
     crate::simd::widest(
         #[inline(always)]
-        || fold_in(m, rows, states, wheels, l, k, out),
+        || {
+            assert!(wheels > 0 && k > 0, "inputs to fold");
+            let n = l.len() / k;
+            let (from, to) = (states + n * wheels, states + k * wheels);
+            let out = super::step_map::zeroed(out, rows * to);
+            for (src, dst) in m
+                .chunks_exact(from)
+                .zip(out.chunks_exact_mut(to))
+                .take(rows)
+            {
+                dst[..states].copy_from_slice(&src[..states]);
+                let (src, dst) = (&src[states..], &mut dst[states..]);
+                // Stage by stage, so that every node's sum runs over the stage
+                // times in order; a stage no wheel's input reaches adds nothing.
+                for (g, lj) in src.chunks_exact(wheels).zip(l.chunks_exact(k)) {
+                    if g.iter().all(|&g| g == 0.0) {
+                        continue;
+                    }
+                    for (d, &w) in dst.chunks_exact_mut(wheels).zip(lj) {
+                        // Plain products, not `mul_add`: outside the kernels
+                        // compiled for the CPU's features it is a libm call.
+                        d.iter_mut().zip(g).for_each(|(d, &g)| *d += g * w);
+                    }
+                }
+            }
+        },
     )
-}
-
-#[inline(always)]
-fn fold_in(
-    m: &[f64],
-    rows: usize,
-    states: usize,
-    wheels: usize,
-    l: &[f64],
-    k: usize,
-    out: &mut Vec<f64>,
-) {
-    assert!(wheels > 0 && k > 0, "inputs to fold");
-    let n = l.len() / k;
-    let (from, to) = (states + n * wheels, states + k * wheels);
-    let out = super::step_map::zeroed(out, rows * to);
-    for (src, dst) in m
-        .chunks_exact(from)
-        .zip(out.chunks_exact_mut(to))
-        .take(rows)
-    {
-        dst[..states].copy_from_slice(&src[..states]);
-        let (src, dst) = (&src[states..], &mut dst[states..]);
-        // Stage by stage, so that every node's sum runs over the stage
-        // times in order; a stage no wheel's input reaches adds nothing.
-        for (g, lj) in src.chunks_exact(wheels).zip(l.chunks_exact(k)) {
-            if g.iter().all(|&g| g == 0.0) {
-                continue;
-            }
-            for (d, &w) in dst.chunks_exact_mut(wheels).zip(lj) {
-                // Plain products, not `mul_add`: outside the kernels
-                // compiled for the CPU's features it is a libm call.
-                d.iter_mut().zip(g).for_each(|(d, &g)| *d += g * w);
-            }
-        }
-    }
 }
 
 #[cfg(test)]

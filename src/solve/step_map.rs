@@ -470,55 +470,44 @@ fn chain(
     // the same order on every path).
     crate::simd::widest(
         #[inline(always)]
-        || chain_in(next, acc, rows, cols, stacking, toeplitz, out),
-    )
-}
-
-#[inline(always)]
-fn chain_in(
-    next: &[f64],
-    acc: &[f64],
-    rows: usize,
-    cols: usize,
-    stacking: Stacking,
-    toeplitz: bool,
-    out: &mut Vec<f64>,
-) {
-    let (states, per) = (2 * stacking.dofs, stacking.per);
-    let out = zeroed(out, rows * cols);
-    for (dst, src) in out
-        .chunks_exact_mut(cols)
-        .zip(next.chunks_exact(cols))
-        .take(rows)
-    {
-        for (c, (&g, a)) in src[..states].iter().zip(acc.chunks_exact(cols)).enumerate() {
-            if g == 0.0 {
-                continue;
-            }
-            let b = if toeplitz { 0 } else { stacking.block_of(c) };
-            let [u, v] = stacking.up_to(b);
-            for r in [u, v, states..cols] {
-                dst[r.clone()]
-                    .iter_mut()
-                    .zip(&a[r])
-                    .for_each(|(d, &x)| *d += g * x);
-            }
-        }
-        for (d, &g) in dst[states..].iter_mut().zip(&src[states..]) {
-            *d += g;
-        }
-    }
-    if toeplitz {
-        for r in 0..rows {
-            for b in 1..=stacking.block_of(r) {
-                let from = (r - b * per) * cols;
-                for half in [0, stacking.dofs] {
-                    let to = r * cols + half + b * per;
-                    out.copy_within(from + half..from + half + per, to);
+        || {
+            let (states, per) = (2 * stacking.dofs, stacking.per);
+            let out = zeroed(out, rows * cols);
+            for (dst, src) in out
+                .chunks_exact_mut(cols)
+                .zip(next.chunks_exact(cols))
+                .take(rows)
+            {
+                for (c, (&g, a)) in src[..states].iter().zip(acc.chunks_exact(cols)).enumerate() {
+                    if g == 0.0 {
+                        continue;
+                    }
+                    let b = if toeplitz { 0 } else { stacking.block_of(c) };
+                    let [u, v] = stacking.up_to(b);
+                    for r in [u, v, states..cols] {
+                        dst[r.clone()]
+                            .iter_mut()
+                            .zip(&a[r])
+                            .for_each(|(d, &x)| *d += g * x);
+                    }
+                }
+                for (d, &g) in dst[states..].iter_mut().zip(&src[states..]) {
+                    *d += g;
                 }
             }
-        }
-    }
+            if toeplitz {
+                for r in 0..rows {
+                    for b in 1..=stacking.block_of(r) {
+                        let from = (r - b * per) * cols;
+                        for half in [0, stacking.dofs] {
+                            let to = r * cols + half + b * per;
+                            out.copy_within(from + half..from + half + per, to);
+                        }
+                    }
+                }
+            }
+        },
+    )
 }
 
 /// Output intervals per tabulated map of the exact solve. A map over
