@@ -573,12 +573,32 @@ impl<const W: usize> RowSink<W> for StoreRows<'_> {
 /// solve and 20 % on the perturbation series; 32 spills.
 pub const BLOCK: usize = 16;
 
-/// Runs `body` for every block of [`blocks`]`(lanes)` with `first` its first
-/// lane and `W` a const of its width (so `body` can call a `::<W>` kernel).
+/// Lanes per block of a kernel that holds only a few rows in registers
+/// (the step maps' product) on a CPU with AVX-512: four registers a row.
+pub const WIDE_BLOCK: usize = 2 * BLOCK;
+
+/// Runs `body` for every block of [`blocks`]`(lanes, wide)` with `first`
+/// its first lane and `W` a const of its width (so `body` can call a
+/// `::<W>` kernel); without `wide:`, blocks of [`BLOCK`] and single lanes
+/// only (the kernels are not instantiated at [`WIDE_BLOCK`]).
 macro_rules! per_block {
     ($lanes:expr, |$first:ident, $w:ident| $body:expr) => {
-        for ($first, width) in $crate::model::operator::blocks($lanes) {
+        for ($first, width) in $crate::model::operator::blocks($lanes, false) {
             if width == $crate::model::operator::BLOCK {
+                const $w: usize = $crate::model::operator::BLOCK;
+                $body;
+            } else {
+                const $w: usize = 1;
+                $body;
+            }
+        }
+    };
+    ($lanes:expr, wide: $wide:expr, |$first:ident, $w:ident| $body:expr) => {
+        for ($first, width) in $crate::model::operator::blocks($lanes, $wide) {
+            if width == $crate::model::operator::WIDE_BLOCK {
+                const $w: usize = $crate::model::operator::WIDE_BLOCK;
+                $body;
+            } else if width == $crate::model::operator::BLOCK {
                 const $w: usize = $crate::model::operator::BLOCK;
                 $body;
             } else {
@@ -590,13 +610,20 @@ macro_rules! per_block {
 }
 pub(crate) use per_block;
 
-/// `(first lane, width)` of the blocks covering `lanes`: full blocks of
-/// [`BLOCK`], then single lanes.
-pub fn blocks(lanes: usize) -> impl Iterator<Item = (usize, usize)> {
-    let full = lanes / BLOCK * BLOCK;
-    (0..full)
-        .step_by(BLOCK)
-        .map(|f| (f, BLOCK))
+/// `(first lane, width)` of the blocks covering `lanes`: with `wide`, full
+/// blocks of [`WIDE_BLOCK`] first; then full blocks of [`BLOCK`], then
+/// single lanes.
+pub fn blocks(lanes: usize, wide: bool) -> impl Iterator<Item = (usize, usize)> {
+    let wide_end = if wide {
+        lanes / WIDE_BLOCK * WIDE_BLOCK
+    } else {
+        0
+    };
+    let full = wide_end + (lanes - wide_end) / BLOCK * BLOCK;
+    (0..wide_end)
+        .step_by(WIDE_BLOCK)
+        .map(|f| (f, WIDE_BLOCK))
+        .chain((wide_end..full).step_by(BLOCK).map(|f| (f, BLOCK)))
         .chain((full..lanes).map(|f| (f, 1)))
 }
 

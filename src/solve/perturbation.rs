@@ -222,6 +222,12 @@ impl AveragedContact {
             *row_mut::<W>(prod, r, W) = self.product_row::<W>(r, diff);
         }
     }
+
+    /// Row `r` of the product [`Self::products_block`] left in `scratch`.
+    #[inline(always)]
+    fn product<const W: usize>(&self, r: usize, scratch: &[f64]) -> [f64; W] {
+        *row::<W>(scratch, 2 * self.dofs.len() + r, W)
+    }
 }
 
 /// `acc += c̄ Δv + k̄ Δu` for one entry `(p, c̄, k̄)` of a row of the
@@ -372,7 +378,7 @@ impl<I> Series<'_, I> {
     #[inline(always)]
     fn add_product<const W: usize>(&self, d: usize, diff: &[f64], t: &mut [f64; W]) {
         if let Some(r) = self.avg.row_of[d] {
-            let acc = *row::<W>(diff, 2 * self.avg.dofs.len() + r, W);
+            let acc = self.avg.product::<W>(r, diff);
             for l in 0..W {
                 t[l] += acc[l];
             }
@@ -765,7 +771,7 @@ mod tests {
         // crossings inside strides, and a short last stride.
         let grid = TimeGrid::new(0.52, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        let stride = super::super::step_map::stride_of(Method::Perturbation { order: 2 });
+        let stride = crate::solve::step_map::stride_of(Method::Perturbation { order: 2 });
         assert_ne!(grid.steps % stride, 0, "a short last stride");
         assert!(
             (0..grid.steps).any(|n| n % stride != 0 && sch.intervals[n].len() > 2),
@@ -818,7 +824,7 @@ mod tests {
             avg.products_block::<W>(&mut scratch);
             for r in 0..avg.rows.len() {
                 let want = avg.product_row::<W>(r, &scratch[..2 * nd * W]);
-                let got = &scratch[(2 * nd + r) * W..][..W];
+                let got = avg.product::<W>(r, &scratch);
                 for l in 0..W {
                     assert_eq!(got[l].to_bits(), want[l].to_bits(), "row {r} lane {l}");
                 }

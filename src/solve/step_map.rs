@@ -70,7 +70,7 @@ use super::frf::StageSource;
 use super::nodes;
 use super::rk4::{Rk4, Staged};
 use super::schedule::{Schedule, Substep};
-use crate::model::operator::{BLOCK, row_mut};
+use crate::model::operator::{BLOCK, per_block, row_mut};
 use crate::model::{Configuration, Excitation, Observable, System};
 
 /// Rows per panel of the product kernel on the CPU it runs on: six rows
@@ -85,7 +85,8 @@ pub fn panel_rows() -> usize {
     if crate::simd::has_avx512() { 6 } else { 3 }
 }
 
-/// Whether the stepping runs blocks of [`WIDE`] lanes (AVX-512: a panel's
+/// Whether the stepping runs blocks of
+/// [`WIDE_BLOCK`](crate::model::operator::WIDE_BLOCK) lanes (AVX-512: a panel's
 /// six rows of 32 lanes are 24 of its 32 registers, and every coefficient
 /// loaded serves four multiply–adds instead of two). Measured on a
 /// 2-core AVX-512 Xeon, 32 lanes instead of 16 took perturbation order 2's
@@ -94,37 +95,6 @@ pub fn panel_rows() -> usize {
 /// accumulators would spill, so there it stays at [`BLOCK`].
 fn wide_blocks() -> bool {
     crate::simd::has_avx512()
-}
-
-/// Lanes per block of the stepping on a CPU with [`wide_blocks`].
-const WIDE: usize = 2 * BLOCK;
-
-/// `per_block!` for the stepping: blocks of [`WIDE`] lanes first when
-/// `wide`, then of [`BLOCK`], then single lanes. Every lane's operations
-/// are the same whatever its block, so the block width does not change
-/// the bits.
-macro_rules! per_stepping_block {
-    ($lanes:expr, $wide:expr, |$first:ident, $w:ident| $body:expr) => {{
-        let lanes = $lanes;
-        let mut $first = 0;
-        if $wide {
-            while $first + WIDE <= lanes {
-                const $w: usize = WIDE;
-                $body;
-                $first += WIDE;
-            }
-        }
-        while $first + BLOCK <= lanes {
-            const $w: usize = BLOCK;
-            $body;
-            $first += BLOCK;
-        }
-        while $first < lanes {
-            const $w: usize = 1;
-            $body;
-            $first += 1;
-        }
-    }};
 }
 
 /// One panel: `n_rows` destination rows, summed over its tiles.
@@ -1705,7 +1675,8 @@ impl StepMaps {
         self.run_blocks(input, u, v, observe, wide_blocks());
     }
 
-    /// [`Self::run`], in blocks of [`WIDE`] lanes where they fit if `wide`.
+    /// [`Self::run`], in blocks of `WIDE_BLOCK` lanes where they fit if
+    /// `wide`.
     fn run_blocks(
         &self,
         input: &HarmonicInput,
@@ -1757,7 +1728,7 @@ impl StepMaps {
                 let mut n = 0;
                 for (i, out_map) in self.outputs.iter().enumerate() {
                     input.write(phase.z(), None, &mut x[out_inputs * ls..], ls);
-                    per_stepping_block!(lanes, wide, |first, W| out_map
+                    per_block!(lanes, wide: wide, |first, W| out_map
                         .apply::<W>(&self.pool, &x, ls, &mut out, lanes, first));
                     observe(n, &out);
                     let Some(s) = self.steps.get(i) else { break };
@@ -1768,11 +1739,11 @@ impl StepMaps {
                         ls,
                     );
                     for (k, inner) in s.inner.iter().enumerate() {
-                        per_stepping_block!(lanes, wide, |first, W| inner
+                        per_block!(lanes, wide: wide, |first, W| inner
                             .apply::<W>(&self.pool, &x, ls, &mut out, lanes, first));
                         observe(n + k + 1, &out);
                     }
-                    per_stepping_block!(lanes, wide, |first, W| s
+                    per_block!(lanes, wide: wide, |first, W| s
                         .map
                         .apply::<W>(&self.pool, &x, ls, &mut y, ls, first));
                     // The inputs are rewritten before every use, so only the
@@ -1992,9 +1963,6 @@ mod tests {
         solve_exact_with(&maps, &sys, &sch, &[10.0, 30.5], &obs);
     }
 
-    /// Rows go to one group per set of column blocks they read, so that no
-    /// panel reads a block for rows that do not: four rows over blocks
-    /// 0, 0, 1 and 2 of three columns each.
     /// The stepping's row stride holds every lane in an odd number of
     /// whole cache lines, the least such.
     #[test]
@@ -2044,6 +2012,9 @@ mod tests {
         }
     }
 
+    /// Rows go to one group per set of column blocks they read, so that no
+    /// panel reads a block for rows that do not: four rows over blocks
+    /// 0, 0, 1 and 2 of three columns each.
     #[test]
     fn rows_group_by_the_blocks_they_read() {
         let block = [0, 0, 0, 1, 1, 1, 2, 2, 2];
