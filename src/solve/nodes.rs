@@ -74,51 +74,112 @@ pub fn lagrange(nodes: &[f64], taus: &[f64]) -> Vec<f64> {
     l
 }
 
-/// The input columns of the `rows × (states + n·wheels)` matrix `m` (row-
-/// major; column `states + j·wheels + i` is wheel `i` at stage time `j`)
-/// folded onto the nodes through `l` (`n × K`, [`lagrange`]): a
-/// `rows × (states + K·wheels)` matrix with wheel `i` at node `k` in
-/// column `states + k·wheels + i`.
-pub fn fold(
-    m: &[f64],
-    rows: usize,
-    states: usize,
+/// Folds the input columns of a map onto the nodes: from the Lagrange
+/// weights `l` (`n × K`, [`lagrange`]) of `n` stage times and `wheels`
+/// wheels, built once for every map of a piece.
+#[derive(Debug, Clone)]
+pub struct Folding {
+    n: usize,
     wheels: usize,
-    l: &[f64],
-    k: usize,
-    out: &mut Vec<f64>,
-) {
-    // Compiled for the CPU's widest vectors (the same plain products in
-    // the same order on every path).
-    crate::simd::widest(
-        #[inline(always)]
-        || {
-            assert!(wheels > 0 && k > 0, "inputs to fold");
-            let n = l.len() / k;
-            let (from, to) = (states + n * wheels, states + k * wheels);
-            let out = super::step_map::zeroed(out, rows * to);
-            for (src, dst) in m
-                .chunks_exact(from)
-                .zip(out.chunks_exact_mut(to))
-                .take(rows)
+    /// Stage `j`'s weights spread over the folded input columns:
+    /// `l[j·K + k]` at `[j·K·wheels + k·wheels + i]` for every wheel `i`,
+    /// so that a stage's contribution to a row is one contiguous product.
+    spread: Vec<f64>,
+    /// A whole number of vectors of wheel values repeats a stage's wheels
+    /// (`lcm(wheels, VECTOR)` entries).
+    period: usize,
+}
+
+/// The widest vector of lanes the fold's inner loop is written for.
+const VECTOR: usize = 8;
+
+impl Folding {
+    pub fn new(l: &[f64], k: usize, wheels: usize) -> Self {
+        assert!(wheels > 0 && k > 0, "inputs to fold");
+        let n = l.len() / k;
+        let spread = l
+            .chunks_exact(k)
+            .flat_map(|lj| lj.iter().flat_map(|&w| std::iter::repeat_n(w, wheels)))
+            .collect();
+        let gcd = |mut a: usize, mut b: usize| {
+            while b != 0 {
+                (a, b) = (b, a % b);
+            }
+            a
+        };
+        Folding {
+            n,
+            wheels,
+            spread,
+            period: wheels / gcd(wheels, VECTOR) * VECTOR,
+        }
+    }
+
+    /// The input columns of the `rows × (states + n·wheels)` matrix `m`
+    /// (row-major; column `states + j·wheels + i` is wheel `i` at stage
+    /// time `j`) folded onto the nodes: a `rows × (states + K·wheels)`
+    /// matrix with wheel `i` at node `k` in column `states + k·wheels + i`.
+    /// Every node's sum runs over the stage times in order, plain products
+    /// and sums (the same bits on every CPU); a stage no wheel's input
+    /// reaches adds nothing, and is skipped.
+    pub fn apply(&self, m: &[f64], rows: usize, states: usize, out: &mut Vec<f64>) {
+        crate::simd::widest(
+            #[inline(always)]
+            || self.apply_rows(m, rows, states, out),
+        )
+    }
+
+    #[inline(always)]
+    fn apply_rows(&self, m: &[f64], rows: usize, states: usize, out: &mut Vec<f64>) {
+        let (n, wheels) = (self.n, self.wheels);
+        let inputs = self.spread.len() / n.max(1);
+        let (from, to) = (states + n * wheels, states + inputs);
+        let out = super::step_map::zeroed(out, rows * to);
+        let full = inputs / VECTOR * VECTOR;
+        let mut pattern = vec![0.0; self.period];
+        for (src, dst) in m
+            .chunks_exact(from)
+            .zip(out.chunks_exact_mut(to))
+            .take(rows)
+        {
+            dst[..states].copy_from_slice(&src[..states]);
+            let (src, dst) = (&src[states..], &mut dst[states..]);
+            for (g, lj) in src
+                .chunks_exact(wheels)
+                .zip(self.spread.chunks_exact(inputs))
             {
-                dst[..states].copy_from_slice(&src[..states]);
-                let (src, dst) = (&src[states..], &mut dst[states..]);
-                // Stage by stage, so that every node's sum runs over the stage
-                // times in order; a stage no wheel's input reaches adds nothing.
-                for (g, lj) in src.chunks_exact(wheels).zip(l.chunks_exact(k)) {
-                    if g.iter().all(|&g| g == 0.0) {
-                        continue;
+                if g.iter().all(|&g| g == 0.0) {
+                    continue;
+                }
+                for (p, x) in pattern.iter_mut().zip(g.iter().cycle()) {
+                    *p = *x;
+                }
+                // `at`: where this vector's wheels start in the pattern.
+                let mut at = 0;
+                let (body, tail) = dst.split_at_mut(full);
+                for (d, w) in body.chunks_exact_mut(VECTOR).zip(lj.chunks_exact(VECTOR)) {
+                    // Whole vectors loaded before the one store: the
+                    // compiler can then keep them in registers.
+                    let load =
+                        |x: &[f64]| -> [f64; VECTOR] { x.try_into().expect("a whole vector") };
+                    let (g, w, mut sum) = (load(&pattern[at..at + VECTOR]), load(w), load(d));
+                    // Plain products, not `mul_add`: outside the kernels
+                    // compiled for the CPU's features it is a libm call.
+                    for t in 0..VECTOR {
+                        sum[t] += g[t] * w[t];
                     }
-                    for (d, &w) in dst.chunks_exact_mut(wheels).zip(lj) {
-                        // Plain products, not `mul_add`: outside the kernels
-                        // compiled for the CPU's features it is a libm call.
-                        d.iter_mut().zip(g).for_each(|(d, &g)| *d += g * w);
+                    d.copy_from_slice(&sum);
+                    at += VECTOR;
+                    if at == self.period {
+                        at = 0;
                     }
                 }
+                for ((d, &w), &g) in tail.iter_mut().zip(&lj[full..]).zip(&pattern[at..]) {
+                    *d += g * w;
+                }
             }
-        },
-    )
+        }
+    }
 }
 
 #[cfg(test)]
@@ -168,7 +229,7 @@ mod tests {
         let m = [9.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
         let l = [1.0, 0.0, 0.5, 0.5, 0.0, 1.0];
         let mut f = Vec::new();
-        fold(&m, 1, 1, 2, &l, 2, &mut f);
+        Folding::new(&l, 2, 2).apply(&m, 1, 1, &mut f);
         assert_eq!(
             f,
             vec![
@@ -179,5 +240,53 @@ mod tests {
                 0.5 * 4.0 + 6.0
             ]
         );
+    }
+
+    /// The vectorised fold gives, bit for bit, each node's plain sum over
+    /// the stage times in order: for wheel counts that fill vectors
+    /// exactly, that need a longer pattern, and with partial last vectors.
+    #[test]
+    fn fold_is_the_plain_sum_in_order() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (wheels, n, k, states) in [
+            (4usize, 25usize, 19usize, 6usize),
+            (3, 13, 7, 4),
+            (8, 9, 5, 2),
+            (1, 5, 3, 1),
+        ] {
+            let rows = 3;
+            let from = states + n * wheels;
+            let mut m: Vec<f64> = (0..rows * from)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            // A stage no wheel's input reaches, in one row.
+            m[from + states..from + states + wheels].fill(0.0);
+            let l: Vec<f64> = (0..n * k).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut f = Vec::new();
+            Folding::new(&l, k, wheels).apply(&m, rows, states, &mut f);
+            let to = states + k * wheels;
+            assert_eq!(f.len(), rows * to);
+            for r in 0..rows {
+                for c in 0..to {
+                    let expected = match c < states {
+                        true => m[r * from + c],
+                        false => {
+                            let (node, i) = ((c - states) / wheels, (c - states) % wheels);
+                            let mut sum = 0.0;
+                            for j in 0..n {
+                                sum += m[r * from + states + j * wheels + i] * l[j * k + node];
+                            }
+                            sum
+                        }
+                    };
+                    assert_eq!(
+                        f[r * to + c].to_bits(),
+                        expected.to_bits(),
+                        "{wheels} wheels, row {r}, column {c}"
+                    );
+                }
+            }
+        }
     }
 }

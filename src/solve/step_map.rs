@@ -405,13 +405,6 @@ impl Stacking {
     fn block_of(&self, c: usize) -> usize {
         (c % self.dofs) / self.per
     }
-
-    /// The state columns of blocks `0 ..= b`: their `u` ones, their `v`
-    /// ones.
-    fn up_to(&self, b: usize) -> [std::ops::Range<usize>; 2] {
-        let e = (b + 1) * self.per;
-        [0..e, self.dofs..self.dofs + e]
-    }
 }
 
 /// `next · acc` into `out`, for maps of `cols` columns, states first:
@@ -441,26 +434,42 @@ fn chain(
     crate::simd::widest(
         #[inline(always)]
         || {
-            let (states, per) = (2 * stacking.dofs, stacking.per);
+            let (states, per, dofs) = (2 * stacking.dofs, stacking.per, stacking.dofs);
             let out = zeroed(out, rows * cols);
-            for (dst, src) in out
-                .chunks_exact_mut(cols)
-                .zip(next.chunks_exact(cols))
-                .take(rows)
-            {
-                for (c, (&g, a)) in src[..states].iter().zip(acc.chunks_exact(cols)).enumerate() {
-                    if g == 0.0 {
-                        continue;
+            // Column ranges, each with the state rows of `acc` that reach
+            // it (an `acc` row of block b holds zeros left of block b's
+            // columns): block j's `u` and `v` columns read the rows of
+            // blocks `j ..`, the inputs every state row.
+            let mut ranges = Vec::new();
+            let top = if toeplitz { 1 } else { dofs / per };
+            for j in 0..top {
+                let reach = [j * per..dofs, dofs + j * per..states];
+                ranges.push((j * per..(j + 1) * per, reach.clone()));
+                ranges.push((dofs + j * per..dofs + (j + 1) * per, reach));
+            }
+            ranges.push((states..cols, [0..dofs, dofs..states]));
+            let wide = crate::simd::has_avx512();
+            let mut taps = Vec::new();
+            for r in (0..rows).step_by(CHAIN_ROWS) {
+                match rows - r >= CHAIN_ROWS {
+                    true => {
+                        let t = Taps::<CHAIN_ROWS>::gather(next, cols, states, r, &mut taps);
+                        for (range, reach) in &ranges {
+                            t.product(acc, cols, r, range.clone(), reach, wide, out);
+                        }
                     }
-                    let b = if toeplitz { 0 } else { stacking.block_of(c) };
-                    let [u, v] = stacking.up_to(b);
-                    for r in [u, v, states..cols] {
-                        dst[r.clone()]
-                            .iter_mut()
-                            .zip(&a[r])
-                            .for_each(|(d, &x)| *d += g * x);
+                    false => {
+                        for r in r..rows {
+                            let mut one = Vec::new();
+                            let t = Taps::<1>::gather(next, cols, states, r, &mut one);
+                            for (range, reach) in &ranges {
+                                t.product(acc, cols, r, range.clone(), reach, wide, out);
+                            }
+                        }
                     }
                 }
+            }
+            for (dst, src) in out.chunks_exact_mut(cols).zip(next.chunks_exact(cols)) {
                 for (d, &g) in dst[states..].iter_mut().zip(&src[states..]) {
                     *d += g;
                 }
@@ -478,6 +487,103 @@ fn chain(
             }
         },
     )
+}
+
+/// Rows of `next` [`chain`] sums at once: one load of an `acc` entry
+/// serves them all.
+const CHAIN_ROWS: usize = 4;
+
+/// The nonzero state columns of `R` rows of [`chain`]'s `next` (states a
+/// row of them reads), ascending, with the rows' entries there: the taps
+/// every column of their product sums over.
+struct Taps<'a, const R: usize> {
+    taps: &'a [(usize, [f64; R])],
+}
+
+impl<'a, const R: usize> Taps<'a, R> {
+    /// Rows `r .. r + R` of `next` (`cols` columns, `states` state ones),
+    /// into the reused `buf`.
+    #[inline(always)]
+    fn gather(
+        next: &[f64],
+        cols: usize,
+        states: usize,
+        r: usize,
+        buf: &'a mut Vec<(usize, [f64; R])>,
+    ) -> Self {
+        let rows: [&[f64]; R] = std::array::from_fn(|q| &next[(r + q) * cols..][..states]);
+        buf.clear();
+        buf.extend(
+            (0..states)
+                .map(|s| (s, std::array::from_fn(|q| rows[q][s])))
+                .filter(|(_, g): &(usize, [f64; R])| g.iter().any(|&g| g != 0.0)),
+        );
+        Taps { taps: buf }
+    }
+
+    /// Rows `r .. r + R` of `next · acc` in the columns `range` into `out`,
+    /// each entry summed over the taps in the `acc` rows `reach` in
+    /// ascending order from zero: 16 (with `wide`) or 8 columns at a time
+    /// in registers. A state no row reads is skipped: its zeros would add
+    /// signed zeros to sums that start at `+0`, which leaves their bits as
+    /// they are, so the sums are those of every state in order.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn product(
+        &self,
+        acc: &[f64],
+        cols: usize,
+        r: usize,
+        range: std::ops::Range<usize>,
+        reach: &[std::ops::Range<usize>; 2],
+        wide: bool,
+        out: &mut [f64],
+    ) {
+        let part = |p: &std::ops::Range<usize>| {
+            let from = self.taps.partition_point(|t| t.0 < p.start);
+            let to = self.taps.partition_point(|t| t.0 < p.end);
+            &self.taps[from..to]
+        };
+        let taps = [part(&reach[0]), part(&reach[1])];
+        match (wide, range.len()) {
+            (true, 16..) => Self::columns::<16>(&taps, acc, cols, r, range, out),
+            (_, 8..) => Self::columns::<8>(&taps, acc, cols, r, range, out),
+            _ => Self::columns::<1>(&taps, acc, cols, r, range, out),
+        }
+    }
+
+    /// [`Self::product`] in tiles of `C` columns; the last columns in a
+    /// whole tile that overlaps the one before (their sums made again,
+    /// with the same bits).
+    #[inline(always)]
+    fn columns<const C: usize>(
+        taps: &[&[(usize, [f64; R])]; 2],
+        acc: &[f64],
+        cols: usize,
+        r: usize,
+        range: std::ops::Range<usize>,
+        out: &mut [f64],
+    ) {
+        let mut c = range.start;
+        while c < range.end {
+            let at = c.min(range.end - C);
+            let mut sum = [[0.0; C]; R];
+            for &(s, g) in taps.iter().flat_map(|t| t.iter()) {
+                let a: [f64; C] = acc[s * cols + at..][..C]
+                    .try_into()
+                    .expect("a tile's columns");
+                for q in 0..R {
+                    for t in 0..C {
+                        sum[q][t] += g[q] * a[t];
+                    }
+                }
+            }
+            for (q, sum) in sum.iter().enumerate() {
+                out[(r + q) * cols + at..][..C].copy_from_slice(sum);
+            }
+            c = at + C;
+        }
+    }
 }
 
 /// Output intervals per tabulated map of the exact solve. A map over
@@ -585,7 +691,12 @@ pub(crate) trait Tabulable {
     fn invariant_blocks(&self) -> bool {
         false
     }
-    /// Rows of [`Self::outputs`].
+    /// Rows of [`Self::outputs`]: with several [`Self::blocks`], groups of
+    /// that many, row `k` of a group the same output's block-`k` term. The
+    /// output rows must be block Toeplitz as the state is: row `k` reads
+    /// blocks `k` and `k − 1` through the same coefficients for every `k`
+    /// (and the track only at `k = 0`), so that the rows' response to
+    /// block 0's states gives them all.
     fn output_rows(&self) -> usize;
     /// The outputs of every lane at output time `t` (configured at `side`)
     /// into `out[row * lanes + l]`, the track input of lane `l` being
@@ -881,6 +992,8 @@ struct Worker<S> {
     folded: Vec<f64>,
     /// One row of the map to the state at an inner output time.
     row: Vec<f64>,
+    /// A block's rows in the basis, before they replace the natural ones.
+    basis_rows: Vec<f64>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
 }
@@ -1133,6 +1246,7 @@ pub fn band_top(freqs_hz: &[f64]) -> f64 {
 /// Block 0's basis-state responses (rows `u`, `v` of `blocks` blocks of
 /// `per` DOFs, `lanes` apart, the first `used` lanes) into the basis: each
 /// block's `2·per` rows times `V⁻¹`.
+#[allow(clippy::too_many_arguments)]
 fn rows_to_basis(
     basis: &BlockBasis,
     per: usize,
@@ -1141,27 +1255,98 @@ fn rows_to_basis(
     used: usize,
     u: &mut [f64],
     v: &mut [f64],
+    scratch: &mut Vec<f64>,
 ) {
-    let dim = 2 * per;
-    for k in 0..blocks {
-        let at = |i: usize| match i < per {
-            true => (k * per + i) * lanes,
-            false => (k * per + i - per) * lanes,
-        };
-        let g = DMatrix::from_fn(dim, used, |i, c| match i < per {
-            true => u[at(i) + c],
-            false => v[at(i) + c],
-        });
-        let h = super::product::product(&basis.v_inv, &g);
-        for i in 0..dim {
-            let row = match i < per {
-                true => &mut u[at(i)..at(i) + used],
-                false => &mut v[at(i)..at(i) + used],
-            };
-            for (c, x) in row.iter_mut().enumerate() {
-                *x = h[(i, c)];
+    // Compiled for the CPU's widest vectors: every entry is the same
+    // chain of fused multiply–adds on every path.
+    crate::simd::widest(
+        #[inline(always)]
+        || {
+            let dim = 2 * per;
+            let wide = crate::simd::has_avx512();
+            let out = zeroed(scratch, dim * used);
+            let v_inv = basis.v_inv.as_slice();
+            for k in 0..blocks {
+                let rows: Vec<&[f64]> = (0..dim)
+                    .map(|i| match i < per {
+                        true => &u[(k * per + i) * lanes..][..used],
+                        false => &v[(k * per + i - per) * lanes..][..used],
+                    })
+                    .collect();
+                let mut i = 0;
+                while i < dim {
+                    match dim - i >= BASIS_ROWS {
+                        true => basis_rows::<BASIS_ROWS>(v_inv, dim, &rows, i, wide, out),
+                        false => basis_rows::<1>(v_inv, dim, &rows, i, wide, out),
+                    }
+                    i += if dim - i >= BASIS_ROWS { BASIS_ROWS } else { 1 };
+                }
+                for (i, h) in out.chunks_exact(used).enumerate() {
+                    match i < per {
+                        true => u[(k * per + i) * lanes..][..used].copy_from_slice(h),
+                        false => v[(k * per + i - per) * lanes..][..used].copy_from_slice(h),
+                    }
+                }
+            }
+        },
+    )
+}
+
+/// Output rows [`rows_to_basis`] sums at once: one load of a state row's
+/// lanes serves them all.
+const BASIS_ROWS: usize = 4;
+
+/// Rows `i .. i + R` of `V⁻¹ · rows` (`V⁻¹` column-major, `dim × dim`;
+/// `rows` its right-hand side, one slice per row) into `out` (rows of
+/// `used` lanes): each entry `fma(V⁻¹[i, k], rows[k], ·)` over `k`
+/// ascending from zero, as [`super::product::product`] sums it, in tiles
+/// of 16 (with `wide`) or 8 lanes held in registers.
+#[inline(always)]
+fn basis_rows<const R: usize>(
+    v_inv: &[f64],
+    dim: usize,
+    rows: &[&[f64]],
+    i: usize,
+    wide: bool,
+    out: &mut [f64],
+) {
+    let used = out.len() / dim;
+    match (wide, used) {
+        (true, 16..) => basis_tiles::<R, 16>(v_inv, dim, rows, i, out),
+        (_, 8..) => basis_tiles::<R, 8>(v_inv, dim, rows, i, out),
+        _ => basis_tiles::<R, 1>(v_inv, dim, rows, i, out),
+    }
+}
+
+/// [`basis_rows`] in tiles of `C` lanes; the last lanes in a whole tile
+/// that overlaps the one before (their sums made again, with the same
+/// bits).
+#[inline(always)]
+fn basis_tiles<const R: usize, const C: usize>(
+    v_inv: &[f64],
+    dim: usize,
+    rows: &[&[f64]],
+    i: usize,
+    out: &mut [f64],
+) {
+    let used = out.len() / dim;
+    let mut c = 0;
+    while c < used {
+        let at = c.min(used - C);
+        let mut sum = [[0.0; C]; R];
+        for (k, row) in rows.iter().enumerate() {
+            let a: [f64; C] = row[at..][..C].try_into().expect("a tile's lanes");
+            let w: [f64; R] = v_inv[k * dim + i..][..R].try_into().expect("a tile's rows");
+            for q in 0..R {
+                for t in 0..C {
+                    sum[q][t] = w[q].mul_add(a[t], sum[q][t]);
+                }
             }
         }
+        for (q, sum) in sum.iter().enumerate() {
+            out[(i + q) * used + at..][..C].copy_from_slice(sum);
+        }
+        c = at + C;
     }
 }
 
@@ -1343,6 +1528,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         m: Vec::new(),
         folded: Vec::new(),
         row: Vec::new(),
+        basis_rows: Vec::new(),
         local: Pool::default(),
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
@@ -1365,9 +1551,9 @@ pub(crate) fn tabulate<S: Tabulable>(
         w.system.units().reset(lanes, units, ts);
         let v = basis.map(|b| &b.v);
         unit_states_into(dofs, per_block, 1, v, lanes, &mut w.u, &mut w.v);
-        let finish = |u: &mut [f64], v: &mut [f64], m: &mut Vec<f64>| {
+        let finish = |u: &mut [f64], v: &mut [f64], m: &mut Vec<f64>, scratch: &mut Vec<f64>| {
             if let Some(b) = basis {
-                rows_to_basis(b, per_block, n_blocks, lanes, used, u, v);
+                rows_to_basis(b, per_block, n_blocks, lanes, used, u, v, scratch);
             }
             shifted_map(u, v, dofs, per_block, lanes, n_cols, m);
             if let Some(b) = basis {
@@ -1391,7 +1577,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         if with_end {
             at_inner(w, len, lanes);
         }
-        finish(&mut w.u, &mut w.v, &mut w.m);
+        finish(&mut w.u, &mut w.v, &mut w.m, &mut w.basis_rows);
         n_cols
     };
     let basis = match invariant && n_steps > 0 {
@@ -1413,25 +1599,24 @@ pub(crate) fn tabulate<S: Tabulable>(
         }
         false => None,
     };
-    // The output maps' unit lanes (every block's basis states, then one
-    // unit track input per wheel) are the same at every output time.
+    // The output maps' unit lanes: block 0's basis states, then one unit
+    // track input per wheel, the same at every output time. The output
+    // rows are block Toeplitz ([`Tabulable::output_rows`]): block 0's
+    // states give every block's columns.
+    let out_units = 2 * per_block;
     let out_cols = states + wheels;
-    let out_lanes = padded(out_cols);
+    let out_lanes = padded(out_units + wheels);
     let (mut out_u, mut out_v) = (Vec::new(), Vec::new());
     let b = basis.as_ref().map(|b| &b.v);
-    unit_states_into(
-        dofs, per_block, n_blocks, b, out_lanes, &mut out_u, &mut out_v,
-    );
+    unit_states_into(dofs, per_block, 1, b, out_lanes, &mut out_u, &mut out_v);
     // The inner output times' rows meet maps in the natural coordinates.
     let (mut nat_u, mut nat_v) = (Vec::new(), Vec::new());
     if basis.is_some() {
-        unit_states_into(
-            dofs, per_block, n_blocks, None, out_lanes, &mut nat_u, &mut nat_v,
-        );
+        unit_states_into(dofs, per_block, 1, None, out_lanes, &mut nat_u, &mut nat_v);
     }
     let mut out_r = vec![0.0; wheels * out_lanes];
     for i in 0..wheels {
-        out_r[i * out_lanes + states + i] = 1.0;
+        out_r[i * out_lanes + out_units + i] = 1.0;
     }
     let out_zero = vec![0.0; wheels * out_lanes];
     let op_of: Vec<u32> = (0..states as u32)
@@ -1439,7 +1624,8 @@ pub(crate) fn tabulate<S: Tabulable>(
         .collect();
     // Output time n's rows, dense: the state's columns (in the basis, or
     // with `natural` in the natural coordinates), then the track input at
-    // t_n of each wheel.
+    // t_n of each wheel. Row `r`, its output's block-`k` term, takes block
+    // `j ≤ k`'s columns from the row `j` above it on block 0's states.
     let output_dense = |w: &mut Worker<S>, n: usize, natural: bool| {
         let (n_cols, lanes) = (out_cols, out_lanes);
         let exc = Excitation {
@@ -1457,8 +1643,14 @@ pub(crate) fn tabulate<S: Tabulable>(
         w.system
             .outputs(t, schedule.output_side(n), u, v, exc, lanes, &mut out);
         let mut m = vec![0.0; output_rows * n_cols];
-        for o in 0..output_rows {
-            m[o * n_cols..(o + 1) * n_cols].copy_from_slice(&out[o * lanes..][..n_cols]);
+        for (r, row) in m.chunks_exact_mut(n_cols).enumerate() {
+            for j in 0..=r % n_blocks {
+                let src = &out[(r - j) * lanes..][..out_units];
+                for (c, &x) in src.iter().enumerate() {
+                    row[coordinate_row(dofs, per_block, j, c)] = x;
+                }
+            }
+            row[states..].copy_from_slice(&out[r * lanes + out_units..][..wheels]);
         }
         m
     };
@@ -1527,10 +1719,11 @@ pub(crate) fn tabulate<S: Tabulable>(
                 }
             };
             // A lone piece keeps its stage times unless the nodes are fewer.
-            let l = (pieces.len() > 1 || folded[i]).then(|| weights(ts_p));
+            let folding = (pieces.len() > 1 || folded[i])
+                .then(|| nodes::Folding::new(&weights(ts_p), k_in, wheels));
             let fold = |m: &mut Vec<f64>, rows: usize, spare: &mut Vec<f64>| {
-                if let Some(l) = &l {
-                    nodes::fold(m, rows, states, wheels, l, k_in, spare);
+                if let Some(f) = &folding {
+                    f.apply(m, rows, states, spare);
                     std::mem::swap(m, spare);
                 }
             };
@@ -2035,18 +2228,30 @@ mod tests {
         assert_eq!(packed.work, 2 * 2 + 2 + 1);
     }
 
-    /// Composing block lower-triangular Toeplitz maps (three blocks of two
-    /// DOFs, two inputs) gives their plain product, whether all of a row's
-    /// blocks are summed or only block 0's, and the two the same bits; a
-    /// general row (not Toeplitz) composes to its plain product too.
+    /// Composing block lower-triangular Toeplitz maps gives, bit for bit,
+    /// their plain product summed state by state in order, whether all of
+    /// a row's blocks are summed or only block 0's; so do general rows
+    /// (not Toeplitz, one of them reading no state).
     #[test]
     fn chain_composes_block_toeplitz_maps() {
+        // Blocks narrower than a register tile, and blocks and inputs that
+        // end in a partial tile (16 and 8 columns), with row counts that
+        // leave rows over from the tiles of four.
+        for (per, n, inputs, seed) in [
+            (2usize, 3usize, 2usize, 7u64),
+            (10, 3, 19, 8),
+            (17, 2, 37, 9),
+        ] {
+            chain_case(per, n, inputs, seed);
+        }
+    }
+
+    fn chain_case(per: usize, n: usize, inputs: usize, seed: u64) {
         use rand::{RngExt, SeedableRng};
-        let (per, n, inputs) = (2usize, 3usize, 2usize);
         let dofs = per * n;
         let (states, cols) = (2 * dofs, 2 * dofs + inputs);
         let stacking = Stacking { dofs, per };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut toeplitz = || {
             let blocks: Vec<Vec<f64>> = (0..n)
                 .map(|_| {
@@ -2073,44 +2278,113 @@ mod tests {
             m
         };
         let (next, acc) = (toeplitz(), toeplitz());
+        // Every entry summed over every state in order from +0, plain
+        // products: what the tiles must give bit for bit.
         let plain = |a: &[f64], rows: usize| {
             let mut p = vec![0.0; rows * cols];
             for r in 0..rows {
                 for c in 0..cols {
-                    let through: f64 = (0..states)
-                        .map(|s| a[r * cols + s] * acc[s * cols + c])
-                        .sum();
+                    let mut through = 0.0;
+                    for s in 0..states {
+                        through += a[r * cols + s] * acc[s * cols + c];
+                    }
                     let own = if c >= states { a[r * cols + c] } else { 0.0 };
                     p[r * cols + c] = through + own;
                 }
             }
             p
         };
-        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-14);
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| x.to_bits() == y.to_bits() || *x == 0.0 && *y == 0.0)
+        };
         let expected = plain(&next, states);
         let (mut shifted, mut full) = (Vec::new(), Vec::new());
         chain(&next, &acc, states, cols, stacking, true, &mut shifted);
         chain(&next, &acc, states, cols, stacking, false, &mut full);
         assert!(
-            close(&shifted, &expected),
-            "the Toeplitz shortcut is the product"
+            same(&shifted, &expected),
+            "the Toeplitz shortcut is the product ({per}, {n}, {inputs})"
         );
-        assert!(close(&full, &expected), "the full sum is the product");
         assert!(
-            shifted
-                .iter()
-                .zip(&full)
-                .all(|(a, b)| a.to_bits() == b.to_bits() || *a == 0.0 && *b == 0.0),
-            "the same bits either way"
+            same(&full, &expected),
+            "the full sum is the product ({per}, {n}, {inputs})"
         );
-        // Output rows reading every block: no Toeplitz shortcut.
-        let rows: Vec<f64> = (0..2 * cols).map(|_| rng.random_range(-1.0..1.0)).collect();
+        // Output rows reading every block (and some none): no Toeplitz
+        // shortcut, and a count of rows no tile of four divides.
+        let n_rows = 7;
+        let mut rows: Vec<f64> = (0..n_rows * cols)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        rows[2 * cols..2 * cols + states].fill(0.0);
         let mut out = Vec::new();
-        chain(&rows, &acc, 2, cols, stacking, false, &mut out);
+        chain(&rows, &acc, n_rows, cols, stacking, false, &mut out);
         assert!(
-            close(&out, &plain(&rows, 2)),
-            "output rows compose to the product"
+            same(&out, &plain(&rows, n_rows)),
+            "output rows compose to the product ({per}, {n}, {inputs})"
         );
+    }
+
+    /// Rows into the basis give, bit for bit, `V⁻¹` times each block's
+    /// rows as the fixed-order product does it, for lane counts with and
+    /// without a partial last tile and a row count tiles of four leave
+    /// over; the lanes past the used ones are left alone.
+    #[test]
+    fn rows_to_basis_is_the_fixed_order_product() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for (per, blocks, used, lanes) in [
+            (3usize, 2usize, 5usize, 8usize),
+            (5, 3, 37, 40),
+            (25, 1, 64, 64),
+        ] {
+            let dim = 2 * per;
+            let v_inv = DMatrix::from_fn(dim, dim, |_, _| rng.random_range(-1.0..1.0));
+            let basis = BlockBasis {
+                v: DMatrix::identity(dim, dim),
+                v_inv: v_inv.clone(),
+                cluster: vec![0; dim],
+            };
+            let n = blocks * per * lanes;
+            let u0: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let v0: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let (mut u, mut v) = (u0.clone(), v0.clone());
+            rows_to_basis(
+                &basis,
+                per,
+                blocks,
+                lanes,
+                used,
+                &mut u,
+                &mut v,
+                &mut Vec::new(),
+            );
+            for k in 0..blocks {
+                let at = |i: usize| (k * per + i % per) * lanes;
+                let pick = |x: &[f64], y: &[f64], i: usize, c: usize| match i < per {
+                    true => x[at(i) + c],
+                    false => y[at(i) + c],
+                };
+                let g = DMatrix::from_fn(dim, used, |i, c| pick(&u0, &v0, i, c));
+                let h = crate::solve::product::product(&v_inv, &g);
+                for i in 0..dim {
+                    for c in 0..lanes {
+                        let got = pick(&u, &v, i, c);
+                        let want = match c < used {
+                            true => h[(i, c)],
+                            false => pick(&u0, &v0, i, c),
+                        };
+                        assert_eq!(
+                            got.to_bits(),
+                            want.to_bits(),
+                            "block {k}, row {i}, lane {c}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     /// Free bridge modes are found as their own two-state components, and
