@@ -167,8 +167,9 @@ impl AveragedContact {
                     }
                 }
             }
-            *row_mut::<W>(diff, p, W) = du;
-            *row_mut::<W>(diff, nd + p, W) = dv;
+            let rows = diff.as_chunks_mut::<W>().0;
+            rows[p] = du;
+            rows[nd + p] = dv;
         }
     }
 
@@ -177,6 +178,7 @@ impl AveragedContact {
     #[inline(always)]
     fn product_row<const W: usize>(&self, r: usize, diff: &[f64]) -> [f64; W] {
         let nd = self.dofs.len();
+        let diff = diff.as_chunks::<W>().0;
         let mut acc = [0.0; W];
         for &e in &self.rows[r].1 {
             lane_barrier();
@@ -198,6 +200,7 @@ impl AveragedContact {
         const G: usize = 4;
         let nd = self.dofs.len();
         let (diff, prod) = scratch.split_at_mut(2 * nd * W);
+        let rows_of_diff = diff.as_chunks::<W>().0;
         let groups = self.rows.len() / G;
         for g in 0..groups {
             let rows: [&[(usize, f64, f64)]; G] =
@@ -207,13 +210,13 @@ impl AveragedContact {
             for j in 0..common {
                 lane_barrier();
                 for q in 0..G {
-                    entry::<W>(rows[q][j], nd, diff, &mut acc[q]);
+                    entry::<W>(rows[q][j], nd, rows_of_diff, &mut acc[q]);
                 }
             }
             for q in 0..G {
                 for &e in &rows[q][common..] {
                     lane_barrier();
-                    entry::<W>(e, nd, diff, &mut acc[q]);
+                    entry::<W>(e, nd, rows_of_diff, &mut acc[q]);
                 }
                 *row_mut::<W>(prod, g * G + q, W) = acc[q];
             }
@@ -231,15 +234,16 @@ impl AveragedContact {
 }
 
 /// `acc += c̄ Δv + k̄ Δu` for one entry `(p, c̄, k̄)` of a row of the
-/// averaged contact operator (`Δu`, `Δv` at rows `p`, `nd + p` of `diff`).
+/// averaged contact operator (`Δu`, `Δv` at rows `p`, `nd + p` of `diff`,
+/// rows of `W` lanes).
 #[inline(always)]
 fn entry<const W: usize>(
     (p, c, k): (usize, f64, f64),
     nd: usize,
-    diff: &[f64],
+    diff: &[[f64; W]],
     acc: &mut [f64; W],
 ) {
-    let (du, dv) = (*row::<W>(diff, p, W), *row::<W>(diff, nd + p, W));
+    let (du, dv) = (diff[p], diff[nd + p]);
     for l in 0..W {
         acc[l] = c.mul_add(dv[l], k.mul_add(du[l], acc[l]));
     }

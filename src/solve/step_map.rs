@@ -176,10 +176,14 @@ impl Interner {
         use std::hash::{Hash, Hasher};
         for t in &mut packed.tiles {
             let (h, ops, coef) = local.tile(*t);
-            // Hashing a few coefficients tells tiles apart well enough;
-            // candidates are compared in full.
+            // Hashing the sizes and a few operands and coefficients tells
+            // tiles apart well enough; candidates are compared in full.
             let mut hasher = std::collections::hash_map::DefaultHasher::new();
-            (h.n_rows, ops).hash(&mut hasher);
+            (h.n_rows, ops.len()).hash(&mut hasher);
+            ops.iter()
+                .take(4)
+                .chain(ops.iter().rev().take(4))
+                .for_each(|o| o.hash(&mut hasher));
             let ends = coef.iter().take(8).chain(coef.iter().rev().take(8));
             ends.for_each(|c| c.to_bits().hash(&mut hasher));
             let key = hasher.finish();
@@ -359,12 +363,18 @@ struct StepMap {
     inner: Vec<Packed>,
 }
 
-/// `out = on_state · T` for one output row, row `s` of `T` written into
-/// `row` by `row_of(s, row)`: the row's states summed in order, its zeros
-/// skipped (an output reads only a few states, in the natural basis, so
-/// only those rows of `T` are made).
-fn compose_row(
+/// `out = on_state · T` for the output rows `on_state` (`rows` of
+/// `stride`, their first `states` entries on the state), row `s` of `T`
+/// written into `row` by `row_of(s, row)`: each entry summed over the
+/// states in order, plain products, zeros skipped. A row of `T` is made
+/// once for all the rows that read it (an output reads only a few
+/// states, in the natural basis, so only those rows of `T` are made).
+#[allow(clippy::too_many_arguments)]
+fn compose_rows(
     on_state: &[f64],
+    rows: usize,
+    stride: usize,
+    states: usize,
     mut row_of: impl FnMut(usize, &mut [f64]),
     row: &mut [f64],
     out: &mut [f64],
@@ -374,11 +384,19 @@ fn compose_row(
     crate::simd::widest(
         #[inline(always)]
         || {
+            let cols = row.len();
             out.fill(0.0);
-            for (s, &c) in on_state.iter().enumerate() {
-                if c != 0.0 {
-                    row_of(s, row);
-                    out.iter_mut().zip(&*row).for_each(|(o, &x)| *o += c * x);
+            for s in 0..states {
+                let read = |r: usize| on_state[r * stride + s];
+                if (0..rows).all(|r| read(r) == 0.0) {
+                    continue;
+                }
+                row_of(s, row);
+                for (r, out) in out.chunks_exact_mut(cols).take(rows).enumerate() {
+                    let c = read(r);
+                    if c != 0.0 {
+                        out.iter_mut().zip(&*row).for_each(|(o, &x)| *o += c * x);
+                    }
                 }
             }
         },
@@ -1669,9 +1687,9 @@ pub(crate) fn tabulate<S: Tabulable>(
         let (u, v) = (&w.u, &w.v);
         let to_n = |s: usize, dst: &mut [f64]| shifted_row(u, v, dofs, per_block, lanes, s, dst);
         let row_buf = zeroed(&mut w.row, cols);
+        compose_rows(&o, output_rows, out_cols, states, to_n, row_buf, &mut m);
         for r in 0..output_rows {
             let row = &mut m[r * cols..(r + 1) * cols];
-            compose_row(&o[r * out_cols..][..states], to_n, row_buf, row);
             for k in 0..wheels {
                 row[states + j * wheels + k] += o[r * out_cols + states + k];
             }
