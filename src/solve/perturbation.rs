@@ -610,12 +610,15 @@ fn record(
         total.fill(0.0);
         for (k, term) in terms.chunks_exact(lanes).enumerate() {
             let row = (o * orders + k) * l;
-            for j in 0..l {
-                total[j] += term[j];
-                total[l + j] += term[l + j];
-                let m = term[j].mul_add(term[j], term[l + j] * term[l + j]);
-                let slot = &mut figures.term_max[row + j];
-                *slot = slot.max(m);
+            // Whole slices zipped, so that the loop is vectorised.
+            let (total_re, total_im) = total.split_at_mut(l);
+            let (re, im) = term.split_at(l);
+            let slots = &mut figures.term_max[row..row + l];
+            let sums = total_re.iter_mut().zip(total_im.iter_mut());
+            for (((tr, ti), (&r, &i)), slot) in sums.zip(re.iter().zip(im)).zip(slots) {
+                *tr += r;
+                *ti += i;
+                *slot = slot.max(r.mul_add(r, i * i));
             }
         }
         out.store(o, n, total);
