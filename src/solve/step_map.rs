@@ -430,10 +430,12 @@ impl Stacking {
 /// `acc`'s `states × cols` from the stride's start to that piece's start,
 /// both over the stride's input columns and block lower-triangular over
 /// the blocks of `stacking` (a state row of block `b` reads the states of
-/// blocks `0 ..= b` only). Row by row, `next`'s nonzeros in ascending
-/// order, plain products and sums (the same bits on every CPU; the maps
-/// are sparse where spans carry no wheel); the columns an `acc` row holds
-/// zeros in are not summed, which leaves the sums' bits as they are.
+/// blocks `0 ..= b` only). Each entry is the plain sum over `next`'s
+/// nonzero states in ascending order, plain products (the same bits on
+/// every CPU; the maps are sparse where spans carry no wheel), made in
+/// register tiles of [`CHAIN_ROWS`] rows ([`Taps`]); the states whose
+/// `acc` row holds zeros in a column are not summed there, which leaves
+/// the sums' bits as they are.
 ///
 /// With `toeplitz` (`next` a step map, block Toeplitz as [`shifted_map`]
 /// makes them, and so their product), only block 0's state columns are
