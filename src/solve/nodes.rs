@@ -79,7 +79,8 @@ pub fn lagrange(nodes: &[f64], taus: &[f64]) -> Vec<f64> {
 /// wheels, built once for every map of a piece.
 #[derive(Debug, Clone)]
 pub struct Folding {
-    n: usize,
+    /// Folded input columns, `K · wheels`.
+    inputs: usize,
     wheels: usize,
     /// Stage `j`'s weights spread over the folded input columns:
     /// `l[j·K + k]` at `[j·K·wheels + k·wheels + i]` for every wheel `i`,
@@ -96,7 +97,6 @@ const VECTOR: usize = 8;
 impl Folding {
     pub fn new(l: &[f64], k: usize, wheels: usize) -> Self {
         assert!(wheels > 0 && k > 0, "inputs to fold");
-        let n = l.len() / k;
         let spread = l
             .chunks_exact(k)
             .flat_map(|lj| lj.iter().flat_map(|&w| std::iter::repeat_n(w, wheels)))
@@ -108,7 +108,7 @@ impl Folding {
             a
         };
         Folding {
-            n,
+            inputs: k * wheels,
             wheels,
             spread,
             period: wheels / gcd(wheels, VECTOR) * VECTOR,
@@ -131,8 +131,8 @@ impl Folding {
 
     #[inline(always)]
     fn apply_rows(&self, m: &[f64], rows: usize, states: usize, out: &mut Vec<f64>) {
-        let (n, wheels) = (self.n, self.wheels);
-        let inputs = self.spread.len() / n.max(1);
+        let (inputs, wheels) = (self.inputs, self.wheels);
+        let n = self.spread.len() / inputs;
         let (from, to) = (states + n * wheels, states + inputs);
         let out = super::step_map::zeroed(out, rows * to);
         let full = inputs / VECTOR * VECTOR;

@@ -148,6 +148,7 @@ impl AveragedContact {
         diff: &mut [f64],
     ) {
         let nd = self.dofs.len();
+        let rows = diff.as_chunks_mut::<W>().0;
         for (p, &d) in self.dofs.iter().enumerate() {
             lane_barrier();
             let (ud, vd) = (*row::<W>(u, d, s_in), *row::<W>(v, d, s_in));
@@ -167,7 +168,6 @@ impl AveragedContact {
                     }
                 }
             }
-            let rows = diff.as_chunks_mut::<W>().0;
             rows[p] = du;
             rows[nd + p] = dv;
         }

@@ -469,24 +469,19 @@ fn chain(
             }
             ranges.push((states..cols, [0..dofs, dofs..states]));
             let wide = crate::simd::has_avx512();
+            let full = rows / CHAIN_ROWS * CHAIN_ROWS;
             let mut taps = Vec::new();
-            for r in (0..rows).step_by(CHAIN_ROWS) {
-                match rows - r >= CHAIN_ROWS {
-                    true => {
-                        let t = Taps::<CHAIN_ROWS>::gather(next, cols, states, r, &mut taps);
-                        for (range, reach) in &ranges {
-                            t.product(acc, cols, r, range.clone(), reach, wide, out);
-                        }
-                    }
-                    false => {
-                        for r in r..rows {
-                            let mut one = Vec::new();
-                            let t = Taps::<1>::gather(next, cols, states, r, &mut one);
-                            for (range, reach) in &ranges {
-                                t.product(acc, cols, r, range.clone(), reach, wide, out);
-                            }
-                        }
-                    }
+            for r in (0..full).step_by(CHAIN_ROWS) {
+                let t = Taps::<CHAIN_ROWS>::gather(next, cols, states, r, &mut taps);
+                for (range, reach) in &ranges {
+                    t.product(acc, cols, r, range.clone(), reach, wide, out);
+                }
+            }
+            let mut taps = Vec::new();
+            for r in full..rows {
+                let t = Taps::<1>::gather(next, cols, states, r, &mut taps);
+                for (range, reach) in &ranges {
+                    t.product(acc, cols, r, range.clone(), reach, wide, out);
                 }
             }
             for (dst, src) in out.chunks_exact_mut(cols).zip(next.chunks_exact(cols)) {
@@ -572,9 +567,7 @@ impl<'a, const R: usize> Taps<'a, R> {
         }
     }
 
-    /// [`Self::product`] in tiles of `C` columns; the last columns in a
-    /// whole tile that overlaps the one before (their sums made again,
-    /// with the same bits).
+    /// [`Self::product`] in tiles of `C` columns ([`tile_starts`]).
     #[inline(always)]
     fn columns<const C: usize>(
         taps: &[&[(usize, [f64; R])]; 2],
@@ -584,9 +577,7 @@ impl<'a, const R: usize> Taps<'a, R> {
         range: std::ops::Range<usize>,
         out: &mut [f64],
     ) {
-        let mut c = range.start;
-        while c < range.end {
-            let at = c.min(range.end - C);
+        for at in tile_starts(range, C) {
             let mut sum = [[0.0; C]; R];
             for &(s, g) in taps.iter().flat_map(|t| t.iter()) {
                 let a: [f64; C] = acc[s * cols + at..][..C]
@@ -601,9 +592,17 @@ impl<'a, const R: usize> Taps<'a, R> {
             for (q, sum) in sum.iter().enumerate() {
                 out[(r + q) * cols + at..][..C].copy_from_slice(sum);
             }
-            c = at + C;
         }
     }
+}
+
+/// The first columns of tiles of `width` covering `range` (none if it is
+/// empty; at least `width` long otherwise): whole tiles from its start,
+/// and for the last columns a whole tile that overlaps the one before
+/// (its sums made again, with the same bits).
+fn tile_starts(range: std::ops::Range<usize>, width: usize) -> impl Iterator<Item = usize> {
+    let last = range.end.saturating_sub(width);
+    range.step_by(width).map(move |c| c.min(last))
 }
 
 /// Output intervals per tabulated map of the exact solve. A map over
@@ -1014,6 +1013,8 @@ struct Worker<S> {
     row: Vec<f64>,
     /// A block's rows in the basis, before they replace the natural ones.
     basis_rows: Vec<f64>,
+    /// The output rows of the output maps' unit lanes at one output time.
+    out_rows: Vec<f64>,
     /// The tiles of the map being packed, before they join the shared pool.
     local: Pool,
 }
@@ -1293,13 +1294,12 @@ fn rows_to_basis(
                         false => &v[(k * per + i - per) * lanes..][..used],
                     })
                     .collect();
-                let mut i = 0;
-                while i < dim {
-                    match dim - i >= BASIS_ROWS {
-                        true => basis_rows::<BASIS_ROWS>(v_inv, dim, &rows, i, wide, out),
-                        false => basis_rows::<1>(v_inv, dim, &rows, i, wide, out),
-                    }
-                    i += if dim - i >= BASIS_ROWS { BASIS_ROWS } else { 1 };
+                let full = dim / BASIS_ROWS * BASIS_ROWS;
+                for i in (0..full).step_by(BASIS_ROWS) {
+                    basis_rows::<BASIS_ROWS>(v_inv, dim, &rows, i, wide, out);
+                }
+                for i in full..dim {
+                    basis_rows::<1>(v_inv, dim, &rows, i, wide, out);
                 }
                 for (i, h) in out.chunks_exact(used).enumerate() {
                     match i < per {
@@ -1338,9 +1338,7 @@ fn basis_rows<const R: usize>(
     }
 }
 
-/// [`basis_rows`] in tiles of `C` lanes; the last lanes in a whole tile
-/// that overlaps the one before (their sums made again, with the same
-/// bits).
+/// [`basis_rows`] in tiles of `C` lanes ([`tile_starts`]).
 #[inline(always)]
 fn basis_tiles<const R: usize, const C: usize>(
     v_inv: &[f64],
@@ -1350,9 +1348,7 @@ fn basis_tiles<const R: usize, const C: usize>(
     out: &mut [f64],
 ) {
     let used = out.len() / dim;
-    let mut c = 0;
-    while c < used {
-        let at = c.min(used - C);
+    for at in tile_starts(0..used, C) {
         let mut sum = [[0.0; C]; R];
         for (k, row) in rows.iter().enumerate() {
             let a: [f64; C] = row[at..][..C].try_into().expect("a tile's lanes");
@@ -1366,7 +1362,6 @@ fn basis_tiles<const R: usize, const C: usize>(
         for (q, sum) in sum.iter().enumerate() {
             out[(i + q) * used + at..][..C].copy_from_slice(sum);
         }
-        c = at + C;
     }
 }
 
@@ -1549,6 +1544,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         folded: Vec::new(),
         row: Vec::new(),
         basis_rows: Vec::new(),
+        out_rows: Vec::new(),
         local: Pool::default(),
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
@@ -1654,14 +1650,14 @@ pub(crate) fn tabulate<S: Tabulable>(
             stride: lanes,
             static_loads: false,
         };
-        let mut out = vec![0.0; output_rows * lanes];
+        let out = zeroed(&mut w.out_rows, output_rows * lanes);
         let t = schedule.grid.time(n);
         let (u, v) = match natural && basis.is_some() {
             true => (&nat_u, &nat_v),
             false => (&out_u, &out_v),
         };
         w.system
-            .outputs(t, schedule.output_side(n), u, v, exc, lanes, &mut out);
+            .outputs(t, schedule.output_side(n), u, v, exc, lanes, out);
         let mut m = vec![0.0; output_rows * n_cols];
         for (r, row) in m.chunks_exact_mut(n_cols).enumerate() {
             for j in 0..=r % n_blocks {
