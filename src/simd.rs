@@ -52,3 +52,83 @@ fn avx512<R>(f: impl FnOnce() -> R) -> R {
 fn avx2<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
+
+/// `f64`s from a cache-line boundary: the lane kernels' buffers. A 64-byte
+/// vector load from an address that is not a multiple of 64 reads two
+/// lines; `Vec<f64>` starts wherever the allocator puts it (16 bytes past
+/// a page for a large one), so that every load of a block of lanes was
+/// split. Measured on the paper case's order-2 stepping (2-core AVX-512
+/// Xeon, alternated runs): 0.59–0.64 s on one thread from aligned
+/// buffers, 0.70–0.75 s from buffers 16 bytes past a line.
+#[derive(Clone, Default)]
+pub struct Lines {
+    lines: Vec<Line>,
+    len: usize,
+}
+
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct Line([f64; 8]);
+
+impl Lines {
+    /// `len` zeros.
+    pub fn zeros(len: usize) -> Self {
+        Lines {
+            lines: vec![Line::default(); len.div_ceil(8)],
+            len,
+        }
+    }
+
+    /// Makes the buffer `len` zeros, reusing its allocation.
+    pub fn fill_zeros(&mut self, len: usize) {
+        self.lines.clear();
+        self.lines.resize(len.div_ceil(8), Line::default());
+        self.len = len;
+    }
+}
+
+impl std::ops::Deref for Lines {
+    type Target = [f64];
+
+    fn deref(&self) -> &[f64] {
+        // SAFETY: `Line` is `repr(C)` over `[f64; 8]` with no padding (64
+        // bytes at alignment 64), so the lines are `8 · lines.len() ≥ len`
+        // contiguous, initialised `f64`s.
+        unsafe { std::slice::from_raw_parts(self.lines.as_ptr().cast(), self.len) }
+    }
+}
+
+impl std::ops::DerefMut for Lines {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        // SAFETY: as in `deref`, and the borrow is unique.
+        unsafe { std::slice::from_raw_parts_mut(self.lines.as_mut_ptr().cast(), self.len) }
+    }
+}
+
+impl std::fmt::Debug for Lines {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Lines;
+
+    /// Every buffer starts on a line, holds exactly its zeros, and keeps
+    /// that when refilled at another length.
+    #[test]
+    fn lines_start_on_a_cache_line() {
+        for len in [0, 1, 7, 8, 9, 100, 1000] {
+            let mut b = Lines::zeros(len);
+            assert_eq!(b.len(), len);
+            assert!(b.iter().all(|&x| x == 0.0));
+            assert_eq!(b.as_ptr() as usize % 64, 0, "{len} zeros");
+            b.iter_mut().for_each(|x| *x = 1.5);
+            b.fill_zeros(len + 5);
+            assert_eq!(b.len(), len + 5);
+            assert!(b.iter().all(|&x| x == 0.0), "refilled with zeros");
+            assert_eq!(b.as_ptr() as usize % 64, 0, "{} zeros", len + 5);
+        }
+    }
+}

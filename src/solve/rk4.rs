@@ -7,6 +7,7 @@
 
 use super::schedule::Substep;
 use crate::model::operator::{BLOCK, RowSink, per_block, row, row_mut};
+use crate::simd::Lines;
 
 /// A second-order system `ü = a(t, u, u̇)` over many lanes, evaluated in
 /// stages: per substep the integrator first readies the three stage times
@@ -49,13 +50,13 @@ pub trait Staged {
 #[derive(Debug, Clone)]
 pub struct Rk4 {
     n: usize,
-    ut: Vec<f64>,
-    vt: Vec<f64>,
-    ut2: Vec<f64>,
-    vt2: Vec<f64>,
-    su: Vec<f64>,
-    sv: Vec<f64>,
-    scratch: Vec<f64>,
+    ut: Lines,
+    vt: Lines,
+    ut2: Lines,
+    vt2: Lines,
+    su: Lines,
+    sv: Lines,
+    scratch: Lines,
 }
 
 impl Rk4 {
@@ -65,13 +66,13 @@ impl Rk4 {
         let len = n * BLOCK;
         Rk4 {
             n,
-            ut: vec![0.0; len],
-            vt: vec![0.0; len],
-            ut2: vec![0.0; len],
-            vt2: vec![0.0; len],
-            su: vec![0.0; len],
-            sv: vec![0.0; len],
-            scratch: vec![0.0; scratch_rows * BLOCK],
+            ut: Lines::zeros(len),
+            vt: Lines::zeros(len),
+            ut2: Lines::zeros(len),
+            vt2: Lines::zeros(len),
+            su: Lines::zeros(len),
+            sv: Lines::zeros(len),
+            scratch: Lines::zeros(scratch_rows * BLOCK),
         }
     }
 

@@ -72,6 +72,7 @@ use super::rk4::{Rk4, Staged};
 use super::schedule::{Schedule, Substep};
 use crate::model::operator::{BLOCK, per_block, row_mut};
 use crate::model::{Configuration, Excitation, Observable, System};
+use crate::simd::Lines;
 
 /// Rows per panel of the product kernel on the CPU it runs on: six rows
 /// of a 16-lane block are twelve of AVX-512's 32 registers (two loads per
@@ -922,12 +923,11 @@ fn unit_states_into(
     blocks: usize,
     basis: Option<&DMatrix<f64>>,
     lanes: usize,
-    u: &mut Vec<f64>,
-    v: &mut Vec<f64>,
+    u: &mut Lines,
+    v: &mut Lines,
 ) {
     for x in [&mut *u, &mut *v] {
-        x.clear();
-        x.resize(dofs * lanes, 0.0);
+        x.fill_zeros(dofs * lanes);
     }
     for k in 0..blocks {
         for j in 0..2 * per {
@@ -1004,8 +1004,8 @@ fn shifted_row(
 struct Worker<S> {
     system: S,
     rk: Rk4,
-    u: Vec<f64>,
-    v: Vec<f64>,
+    u: Lines,
+    v: Lines,
     m: Vec<f64>,
     /// `m` with its inputs folded onto the stride's nodes.
     folded: Vec<f64>,
@@ -1538,8 +1538,8 @@ pub(crate) fn tabulate<S: Tabulable>(
     let init = || Worker {
         system: make(),
         rk: Rk4::new(dofs, scratch_rows),
-        u: Vec::new(),
-        v: Vec::new(),
+        u: Lines::default(),
+        v: Lines::default(),
         m: Vec::new(),
         folded: Vec::new(),
         row: Vec::new(),
@@ -1622,11 +1622,11 @@ pub(crate) fn tabulate<S: Tabulable>(
     let out_units = 2 * per_block;
     let out_cols = states + wheels;
     let out_lanes = padded(out_units + wheels);
-    let (mut out_u, mut out_v) = (Vec::new(), Vec::new());
+    let (mut out_u, mut out_v) = (Lines::default(), Lines::default());
     let b = basis.as_ref().map(|b| &b.v);
     unit_states_into(dofs, per_block, 1, b, out_lanes, &mut out_u, &mut out_v);
     // The inner output times' rows meet maps in the natural coordinates.
-    let (mut nat_u, mut nat_v) = (Vec::new(), Vec::new());
+    let (mut nat_u, mut nat_v) = (Lines::default(), Lines::default());
     if basis.is_some() {
         unit_states_into(dofs, per_block, 1, None, out_lanes, &mut nat_u, &mut nat_v);
     }
@@ -1901,8 +1901,8 @@ impl StepMaps {
         );
         let rows = self.states + self.max_inputs + self.wheels;
         let ls = row_stride(lanes);
-        let mut x = vec![0.0; rows * ls];
-        let mut y = vec![0.0; rows * ls];
+        let mut x = Lines::zeros(rows * ls);
+        let mut y = Lines::zeros(rows * ls);
         let given = u.len() / lanes.max(1);
         match &self.v_inv {
             None => {
@@ -1927,7 +1927,7 @@ impl StepMaps {
                 }
             }
         }
-        let mut out = vec![0.0; self.output_rows * lanes];
+        let mut out = Lines::zeros(self.output_rows * lanes);
         let rho = input.rotations(&self.patterns);
         let mut phase = input.phase(self.step);
         let out_inputs = self.states + self.max_inputs;
