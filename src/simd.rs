@@ -1,4 +1,5 @@
-//! Run-time choice of the instruction set the lane kernels are compiled for.
+//! Run-time choice of the instruction set the lane kernels are compiled
+//! for, and the buffers ([`Lines`]) their vector loads read from.
 //!
 //! The kernels are plain loops over the lanes of a block; compiled for
 //! AVX-512 or AVX2 they vectorise across lanes, and `mul_add` becomes one
@@ -93,7 +94,9 @@ impl std::ops::Deref for Lines {
     fn deref(&self) -> &[f64] {
         // SAFETY: `Line` is `repr(C)` over `[f64; 8]` with no padding (64
         // bytes at alignment 64), so the lines are `8 · lines.len() ≥ len`
-        // contiguous, initialised `f64`s.
+        // contiguous, initialised `f64`s (the private fields change only
+        // together, in `zeros` and `fill_zeros`); with no lines the pointer
+        // is dangling but non-null and aligned, which a slice of 0 allows.
         unsafe { std::slice::from_raw_parts(self.lines.as_ptr().cast(), self.len) }
     }
 }
@@ -119,6 +122,7 @@ mod tests {
     /// that when refilled at another length.
     #[test]
     fn lines_start_on_a_cache_line() {
+        assert!(Lines::default().is_empty());
         for len in [0, 1, 7, 8, 9, 100, 1000] {
             let mut b = Lines::zeros(len);
             assert_eq!(b.len(), len);
