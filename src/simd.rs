@@ -74,10 +74,9 @@ struct Line([f64; 8]);
 impl Lines {
     /// `len` zeros.
     pub fn zeros(len: usize) -> Self {
-        Lines {
-            lines: vec![Line::default(); len.div_ceil(8)],
-            len,
-        }
+        let mut buf = Lines::default();
+        buf.fill_zeros(len);
+        buf
     }
 
     /// Makes the buffer `len` zeros, reusing its allocation.
