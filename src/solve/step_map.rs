@@ -119,10 +119,11 @@ struct TileHead {
     coef: u32,
 }
 
-/// Tiles, stored once however many maps use them: the time-invariant
-/// parts of the maps (the free oscillators of unloaded spans, the
-/// perturbation's order-to-same-order blocks `C̄, K̄`) are the same bits in
-/// every stride of the same substeps.
+/// Tiles, stored once however many maps of one tabulating thread use
+/// them ([`Interner`]): the time-invariant parts of the maps (the free
+/// oscillators of unloaded spans, the perturbation's order-to-same-order
+/// blocks `C̄, K̄`) are the same bits in every stride of the same
+/// substeps.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Pool {
     tiles: Vec<TileHead>,
@@ -163,16 +164,54 @@ impl Pool {
     }
 }
 
-/// A [`Pool`] being filled from many maps, each distinct tile once.
+/// Bits of a tile's index ([`Pools::tile`]) that number it within its
+/// pool; the bits above them name the pool.
+const POOL_SHIFT: u32 = 24;
+
+/// Tabulating threads at most: one pool each, named by the bits of a tile
+/// index above [`POOL_SHIFT`].
+const MAX_POOLS: usize = 1 << (32 - POOL_SHIFT);
+
+/// The tiles of every map of a case: one [`Pool`] per tabulating thread,
+/// tile `t` the tile `t mod 2^POOL_SHIFT` of pool `t >> POOL_SHIFT`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Pools(Vec<Pool>);
+
+impl Pools {
+    #[inline(always)]
+    fn tile(&self, t: u32) -> (&TileHead, &[u32], &[f64]) {
+        self.0[(t >> POOL_SHIFT) as usize].tile(t & ((1 << POOL_SHIFT) - 1))
+    }
+
+    fn bytes(&self) -> usize {
+        self.0.iter().map(Pool::bytes).sum()
+    }
+}
+
+/// A [`Pool`] being filled from many maps, each distinct tile once: one
+/// per tabulating thread, so that no thread waits for another's copies
+/// (the first touch of a case's tens of megabytes of tiles was made under
+/// a shared lock).
 #[derive(Default)]
 struct Interner {
+    /// Its pool's number in [`Pools`].
+    id: u32,
     pool: Pool,
     seen: std::collections::HashMap<u64, Vec<u32>>,
 }
 
 impl Interner {
-    /// Moves `packed`'s tiles (in its own `local` pool) into the shared
-    /// pool, reusing equal ones.
+    fn new(id: usize) -> Self {
+        assert!(id < MAX_POOLS, "at most {MAX_POOLS} tabulating threads");
+        Interner {
+            id: id as u32,
+            ..Interner::default()
+        }
+    }
+
+    /// Moves `packed`'s tiles (in its own `local` pool) into this
+    /// interner's pool, reusing equal ones; the tiles' indices are then
+    /// those of [`Pools::tile`].
     fn intern(&mut self, mut packed: Packed, local: &Pool) -> Packed {
         use std::hash::{Hash, Hasher};
         for t in &mut packed.tiles {
@@ -198,14 +237,19 @@ impl Interner {
                 .seen
                 .get(&key)
                 .and_then(|c| c.iter().copied().find(same));
-            *t = match found {
+            let u = match found {
                 Some(u) => u,
                 None => {
                     let u = self.pool.push(h.n_rows as usize, ops, coef);
+                    assert!(
+                        u < 1 << POOL_SHIFT,
+                        "fewer than 2^{POOL_SHIFT} tiles a pool"
+                    );
                     self.seen.entry(key).or_default().push(u);
                     u
                 }
             };
+            *t = (self.id << POOL_SHIFT) | u;
         }
         packed
     }
@@ -291,7 +335,7 @@ impl Packed {
     #[inline(always)]
     fn apply<const W: usize>(
         &self,
-        pool: &Pool,
+        pool: &Pools,
         x: &[f64],
         stride: usize,
         out: &mut [f64],
@@ -314,7 +358,7 @@ impl Packed {
     #[inline(always)]
     fn panel<const R: usize, const W: usize>(
         &self,
-        pool: &Pool,
+        pool: &Pools,
         p: &PanelHead,
         x: &[f64],
         out: &mut [f64],
@@ -676,8 +720,8 @@ pub struct StepMaps {
     steps: Vec<StepMap>,
     /// The output rows at each stride's start, then at the last time.
     outputs: Vec<Packed>,
-    /// The tiles of every map.
-    pool: Pool,
+    /// The tiles of every map, a pool per tabulating thread.
+    pool: Pools,
     step: f64,
     /// The highest angular frequency the strides' input nodes carry
     /// ([`super::nodes`]).
@@ -1015,8 +1059,9 @@ struct Worker<S> {
     basis_rows: Vec<f64>,
     /// The output rows of the output maps' unit lanes at one output time.
     out_rows: Vec<f64>,
-    /// The tiles of the map being packed, before they join the shared pool.
+    /// The tiles of the map being packed, before they join `interner`'s.
     local: Pool,
+    interner: Interner,
 }
 
 /// Rows grouped by the connected components of the nonzero pattern of the
@@ -1415,46 +1460,51 @@ enum Tabulated {
 }
 
 /// `[work(w, 0), …, work(w, n − 1)]` on `threads` scoped threads, each with
-/// its own `init()` state, items claimed one at a time from a shared
-/// counter: an item is a whole stride's maps (milliseconds), so a batch of
-/// them would leave the other threads idle at the end.
+/// its own state `init(k)` (`k` the thread's number, from 0), items claimed
+/// one at a time from a shared counter: an item is a whole stride's maps
+/// (milliseconds), so a batch of them would leave the other threads idle
+/// at the end. Returns the items' results and `finish` of every thread's
+/// state, in thread order.
 ///
 /// Plain threads, not rayon: a caller may tabulate inside a rayon job while
 /// other jobs of the same pool wait for the result, and a rayon join here
 /// could run one of those waiting jobs on this thread (a deadlock).
-fn spread<W, T: Send>(
+fn spread<W, T: Send, F: Send>(
     threads: usize,
     n: usize,
-    init: impl Fn() -> W + Sync,
+    init: impl Fn(usize) -> W + Sync,
     work: impl Fn(&mut W, usize) -> T + Sync,
-) -> Vec<T> {
+    finish: impl Fn(W) -> F + Sync,
+) -> (Vec<T>, Vec<F>) {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let next = AtomicUsize::new(0);
-    let run = || {
-        let mut w = init();
+    let run = |k: usize| {
+        let mut w = init(k);
         let mut done = Vec::new();
         loop {
             let i = next.fetch_add(1, Ordering::Relaxed);
             if i >= n {
-                break done;
+                break (done, finish(w));
             }
             done.push((i, work(&mut w, i)));
         }
     };
-    let mut all: Vec<(usize, T)> = if threads <= 1 {
-        run()
+    let parts: Vec<(Vec<(usize, T)>, F)> = if threads <= 1 {
+        vec![run(0)]
     } else {
         std::thread::scope(|s| {
-            let helpers: Vec<_> = (1..threads).map(|_| s.spawn(run)).collect();
-            let mut all = run();
+            let helpers: Vec<_> = (1..threads).map(|k| s.spawn(move || run(k))).collect();
+            let mut parts = vec![run(0)];
             for h in helpers {
-                all.extend(h.join().expect("a tabulating thread does not panic"));
+                parts.push(h.join().expect("a tabulating thread does not panic"));
             }
-            all
+            parts
         })
     };
+    let (done, finished): (Vec<_>, Vec<F>) = parts.into_iter().unzip();
+    let mut all: Vec<(usize, T)> = done.into_iter().flatten().collect();
     all.sort_by_key(|(i, _)| *i);
-    all.into_iter().map(|(_, t)| t).collect()
+    (all.into_iter().map(|(_, t)| t).collect(), finished)
 }
 
 /// Tabulates the step and output maps of `system` (made by `make`, one per
@@ -1526,16 +1576,12 @@ pub(crate) fn tabulate<S: Tabulable>(
         .copied()
         .chain(std::iter::repeat_n(n_blocks as u32, wheels))
         .collect();
-    let interner = std::sync::Mutex::new(Interner::default());
-    let intern = |packed: Packed, local: &mut Pool| {
-        let p = interner
-            .lock()
-            .expect("no panic holding the tile pool")
-            .intern(packed, local);
-        local.clear();
+    let intern = |w: &mut Worker<S>, packed: Packed| {
+        let p = w.interner.intern(packed, &w.local);
+        w.local.clear();
         p
     };
-    let init = || Worker {
+    let init = |id: usize| Worker {
         system: make(),
         rk: Rk4::new(dofs, scratch_rows),
         u: Lines::default(),
@@ -1546,6 +1592,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         basis_rows: Vec::new(),
         out_rows: Vec::new(),
         local: Pool::default(),
+        interner: Interner::new(id),
     };
     // The dense map of the intervals `ivs` (stage times `ts`) in `basis`
     // (the natural one without) into `w.m`; returns its columns. At each
@@ -1598,7 +1645,7 @@ pub(crate) fn tabulate<S: Tabulable>(
     };
     let basis = match invariant && n_steps > 0 {
         true => {
-            let mut w = init();
+            let mut w = init(0);
             // The first plain interval (its substeps not cut by a
             // crossing): the order-to-same-order blocks of any interval
             // share the basis, this one is the typical step.
@@ -1769,13 +1816,13 @@ pub(crate) fn tabulate<S: Tabulable>(
         w.m = acc.expect("a stride has a piece");
         let groups = components(&w.m, states, n_cols);
         let packed = Packed::new(&w.m, n_cols, &identity, &groups, &block, &mut w.local);
-        let map = intern(packed, &mut w.local);
+        let map = intern(w, packed);
         let inner = inner_rows
             .iter()
             .map(|m| {
                 let groups = rows_by_blocks(m, output_rows, n_cols, &block);
                 let packed = Packed::new(m, n_cols, &identity, &groups, &block, &mut w.local);
-                intern(packed, &mut w.local)
+                intern(w, packed)
             })
             .collect();
         StepMap {
@@ -1788,11 +1835,11 @@ pub(crate) fn tabulate<S: Tabulable>(
         let m = output_dense(w, n, false);
         let groups = rows_by_blocks(&m, output_rows, out_cols, &out_block);
         let packed = Packed::new(&m, out_cols, &op_of, &groups, &out_block, &mut w.local);
-        intern(packed, &mut w.local)
+        intern(w, packed)
     };
     let n_strides = strides.len();
     let threads = if parallel {
-        rayon::current_num_threads()
+        rayon::current_num_threads().min(MAX_POOLS)
     } else {
         1
     };
@@ -1802,21 +1849,26 @@ pub(crate) fn tabulate<S: Tabulable>(
         .map(|r| r.start)
         .chain(std::iter::once(n_steps))
         .collect();
-    let (steps, outputs) = spread(threads, n_strides + outer.len(), init, |w, i| {
+    let work = |w: &mut Worker<S>, i: usize| {
         if i < n_strides {
             Tabulated::Step(stride_map(w, i))
         } else {
             Tabulated::Output(output_map(w, outer[i - n_strides]))
         }
-    })
-    .into_iter()
-    .fold((Vec::new(), Vec::new()), |(mut st, mut ou), t| {
-        match t {
-            Tabulated::Step(s) => st.push(s),
-            Tabulated::Output(o) => ou.push(o),
-        }
-        (st, ou)
+    };
+    let (tabulated, pools) = spread(threads, n_strides + outer.len(), init, work, |w| {
+        w.interner.pool
     });
+    let (steps, outputs) =
+        tabulated
+            .into_iter()
+            .fold((Vec::new(), Vec::new()), |(mut st, mut ou), t| {
+                match t {
+                    Tabulated::Step(s) => st.push(s),
+                    Tabulated::Output(o) => ou.push(o),
+                }
+                (st, ou)
+            });
     StepMaps {
         dofs,
         per_block,
@@ -1828,10 +1880,7 @@ pub(crate) fn tabulate<S: Tabulable>(
         patterns,
         steps,
         outputs,
-        pool: interner
-            .into_inner()
-            .expect("no panic holding the tile pool")
-            .pool,
+        pool: Pools(pools),
         step,
         max_omega,
     }
@@ -2186,6 +2235,68 @@ mod tests {
         }
         assert_eq!(row_stride(64), 72);
         assert_eq!(row_stride(80), 88);
+    }
+
+    /// Maps tabulated on three threads (three pools of tiles) step to the
+    /// bits of the maps tabulated on one, for the exact solve and the
+    /// perturbation series (whose order-to-same-order tiles are shared
+    /// within each pool).
+    #[test]
+    fn tile_pools_of_several_threads_give_the_same_bits() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.2, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let obs = outputs(&sys);
+        let freqs: Vec<f64> = (0..5).map(|j| 0.5 + 9.7 * j as f64).collect();
+        let three = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .expect("a pool of three threads");
+        let run = |maps: &StepMaps| {
+            let input = HarmonicInput::new(&sys, &freqs);
+            let (u, v) = crate::solve::frf::initial_state(&sys, &freqs);
+            let mut seen = Vec::new();
+            maps.run(&input, &u, &v, |_, rows| {
+                seen.extend(rows.iter().map(|x| x.to_bits()));
+            });
+            seen
+        };
+        let top = freqs[4];
+        let exact = |parallel| exact_maps(&sys, &sch, &obs, top, parallel);
+        let series = |parallel| crate::solve::perturbation_maps(&sys, &sch, &obs, 2, top, parallel);
+        for (name, serial, parallel) in [
+            ("exact", exact(false), three.install(|| exact(true))),
+            ("series", series(false), three.install(|| series(true))),
+        ] {
+            assert_eq!(serial.pool.0.len(), 1, "{name}");
+            assert_eq!(parallel.pool.0.len(), 3, "{name}");
+            assert!(run(&serial) == run(&parallel), "{name}: the same bits");
+        }
+    }
+
+    /// An interner's tiles are found in its own pool of [`Pools`], equal
+    /// tiles stored once: three tiles, the third equal to the first, into
+    /// the interner of pool 2.
+    #[test]
+    fn interned_tiles_name_their_pool() {
+        let mut local = Pool::default();
+        let a = local.push(2, &[0, 3], &[1.0, 2.0, 3.0, 4.0]);
+        let b = local.push(1, &[5], &[-1.5]);
+        let c = local.push(2, &[0, 3], &[1.0, 2.0, 3.0, 4.0]);
+        let packed = Packed {
+            tiles: vec![a, b, c],
+            ..Packed::default()
+        };
+        let mut interner = Interner::new(2);
+        let packed = interner.intern(packed, &local);
+        assert_eq!(interner.pool.tiles.len(), 2, "the equal tile once");
+        assert_eq!(packed.tiles[0], packed.tiles[2]);
+        let pools = Pools(vec![Pool::default(), Pool::default(), interner.pool]);
+        for (&t, &l) in packed.tiles.iter().zip(&[a, b, c]) {
+            assert_eq!(t >> POOL_SHIFT, 2, "pool 2's tile");
+            let ((h, ops, coef), (hl, opsl, coefl)) = (pools.tile(t), local.tile(l));
+            assert_eq!((h.n_rows, ops, coef), (hl.n_rows, opsl, coefl));
+        }
     }
 
     /// The stepping gives the same bits in blocks of 32, 16 and single
