@@ -168,6 +168,9 @@ impl Pool {
 /// pool; the bits above them name the pool.
 const POOL_SHIFT: u32 = 24;
 
+/// The bits of a tile's index below [`POOL_SHIFT`].
+const TILE_MASK: u32 = (1 << POOL_SHIFT) - 1;
+
 /// Tabulating threads at most: one pool each, named by the bits of a tile
 /// index above [`POOL_SHIFT`].
 const MAX_POOLS: usize = 1 << (32 - POOL_SHIFT);
@@ -180,7 +183,7 @@ pub(crate) struct Pools(Vec<Pool>);
 impl Pools {
     #[inline(always)]
     fn tile(&self, t: u32) -> (&TileHead, &[u32], &[f64]) {
-        self.0[(t >> POOL_SHIFT) as usize].tile(t & ((1 << POOL_SHIFT) - 1))
+        self.0[(t >> POOL_SHIFT) as usize].tile(t & TILE_MASK)
     }
 
     fn bytes(&self) -> usize {
@@ -191,8 +194,8 @@ impl Pools {
 /// A [`Pool`] being filled from many maps, each distinct tile once: one
 /// per tabulating thread, so that no thread waits for another's copies
 /// (the first touch of a case's tens of megabytes of tiles was made under
-/// a shared lock).
-#[derive(Default)]
+/// a shared lock). A tile several threads meet is stored by each: 0.9 MB
+/// more per extra thread on the paper case's order-2 maps (67 MB).
 struct Interner {
     /// Its pool's number in [`Pools`].
     id: u32,
@@ -205,7 +208,8 @@ impl Interner {
         assert!(id < MAX_POOLS, "at most {MAX_POOLS} tabulating threads");
         Interner {
             id: id as u32,
-            ..Interner::default()
+            pool: Pool::default(),
+            seen: std::collections::HashMap::new(),
         }
     }
 
@@ -241,10 +245,7 @@ impl Interner {
                 Some(u) => u,
                 None => {
                     let u = self.pool.push(h.n_rows as usize, ops, coef);
-                    assert!(
-                        u < 1 << POOL_SHIFT,
-                        "fewer than 2^{POOL_SHIFT} tiles a pool"
-                    );
+                    assert!(u <= TILE_MASK, "fewer than 2^{POOL_SHIFT} tiles a pool");
                     self.seen.entry(key).or_default().push(u);
                     u
                 }
@@ -261,7 +262,8 @@ impl Interner {
 pub(crate) struct Packed {
     panels: Vec<PanelHead>,
     rows: Vec<u32>,
-    /// Per panel, its tiles' indices in a [`Pool`].
+    /// Per panel, its tiles' indices: in the [`Pool`] it was packed into,
+    /// then, once interned, in [`Pools`] (the pool in the high bits).
     tiles: Vec<u32>,
     /// Multiply–adds per lane.
     work: usize,
@@ -377,9 +379,13 @@ impl Packed {
         for &t in &self.tiles[p.tiles as usize..][..p.n_tiles as usize] {
             let (h, ops, coef) = pool.tile(t);
             debug_assert_eq!(h.n_rows as usize, R);
+            debug_assert!(ops.iter().all(|&o| o <= p.max_op), "the panel's own tile");
             let (coef, _) = coef.as_chunks::<R>();
             for (&o, c) in ops.iter().zip(coef) {
-                // SAFETY: `o <= max_op`, checked against `x.len()` above.
+                // SAFETY: `o <= max_op`, checked against `x.len()` above:
+                // `max_op` is that of the panel's tiles as packed, which
+                // `pool.tile` finds in the pool its index names (the
+                // interner that numbered it, [`Interner::intern`]).
                 let xr: &[f64; W] = unsafe { &*x.as_ptr().add(o as usize * stride).cast() };
                 for r in 0..R {
                     for l in 0..W {
@@ -1511,7 +1517,7 @@ fn spread<W, T: Send, F: Send>(
 /// worker) over `schedule` for `method`, in strides of [`stride_of`] it
 /// output intervals tabulated by RK4 in pieces of [`piece_of`] it, for
 /// frequencies up to `max_hz`; with `parallel`, on as many threads as the
-/// current rayon pool has.
+/// current rayon pool has (at most [`MAX_POOLS`]).
 pub(crate) fn tabulate<S: Tabulable>(
     sys: &System,
     schedule: &Schedule,
@@ -2271,6 +2277,33 @@ mod tests {
             assert_eq!(serial.pool.0.len(), 1, "{name}");
             assert_eq!(parallel.pool.0.len(), 3, "{name}");
             assert!(run(&serial) == run(&parallel), "{name}: the same bits");
+        }
+    }
+
+    /// `spread` returns every item's result in item order and every
+    /// thread's final state in thread order, whichever thread ran which
+    /// items (the tile pools' numbering relies on it).
+    #[test]
+    fn spread_returns_items_and_threads_in_order() {
+        for threads in [1, 3] {
+            let (items, states) = spread(
+                threads,
+                10,
+                |k| (k, 0usize),
+                |w, i| {
+                    w.1 += 1;
+                    i * i
+                },
+                |w| w,
+            );
+            assert_eq!(items, (0..10).map(|i| i * i).collect::<Vec<_>>());
+            let ids: Vec<usize> = states.iter().map(|w| w.0).collect();
+            assert_eq!(ids, (0..threads).collect::<Vec<_>>());
+            assert_eq!(
+                states.iter().map(|w| w.1).sum::<usize>(),
+                10,
+                "each item once"
+            );
         }
     }
 
