@@ -2243,6 +2243,28 @@ mod tests {
         assert_eq!(row_stride(80), 88);
     }
 
+    /// Every output time's rows from `maps` stepping `freqs` from rest, in
+    /// blocks of `WIDE_BLOCK` lanes where they fit if `wide`.
+    fn stepped(maps: &StepMaps, sys: &System, freqs: &[f64], wide: bool) -> Vec<(usize, Vec<f64>)> {
+        let input = HarmonicInput::new(sys, freqs);
+        let (u, v) = crate::solve::frf::initial_state(sys, freqs);
+        let mut seen = Vec::new();
+        maps.run_blocks(
+            &input,
+            &u,
+            &v,
+            |n, rows| seen.push((n, rows.to_vec())),
+            wide,
+        );
+        seen
+    }
+
+    /// The bits of [`stepped`]'s rows, time by time.
+    fn bits(seen: &[(usize, Vec<f64>)]) -> Vec<(usize, Vec<u64>)> {
+        let row_bits = |rows: &[f64]| rows.iter().map(|x| x.to_bits()).collect();
+        seen.iter().map(|(n, rows)| (*n, row_bits(rows))).collect()
+    }
+
     /// Maps tabulated on three threads (three pools of tiles) step to the
     /// bits of the maps tabulated on one, for the exact solve and the
     /// perturbation series (whose order-to-same-order tiles are shared
@@ -2258,15 +2280,7 @@ mod tests {
             .num_threads(3)
             .build()
             .expect("a pool of three threads");
-        let run = |maps: &StepMaps| {
-            let input = HarmonicInput::new(&sys, &freqs);
-            let (u, v) = crate::solve::frf::initial_state(&sys, &freqs);
-            let mut seen = Vec::new();
-            maps.run(&input, &u, &v, |_, rows| {
-                seen.extend(rows.iter().map(|x| x.to_bits()));
-            });
-            seen
-        };
+        let run = |maps: &StepMaps| bits(&stepped(maps, &sys, &freqs, wide_blocks()));
         let top = freqs[4];
         let exact = |parallel| exact_maps(&sys, &sch, &obs, top, parallel);
         let series = |parallel| crate::solve::perturbation_maps(&sys, &sch, &obs, 2, top, parallel);
@@ -2343,19 +2357,7 @@ mod tests {
         let obs = outputs(&sys);
         let freqs: Vec<f64> = (0..27).map(|j| 0.5 + 2.1 * j as f64).collect();
         let maps = exact_maps(&sys, &sch, &obs, freqs[26], false);
-        let input = HarmonicInput::new(&sys, &freqs);
-        let (u, v) = crate::solve::frf::initial_state(&sys, &freqs);
-        let run = |wide| {
-            let mut seen = Vec::new();
-            maps.run_blocks(
-                &input,
-                &u,
-                &v,
-                |n, rows| seen.push((n, rows.to_vec())),
-                wide,
-            );
-            seen
-        };
+        let run = |wide| stepped(&maps, &sys, &freqs, wide);
         let (narrow, wide) = (run(false), run(true));
         assert_eq!(narrow.len(), grid.len());
         for ((n, a), (m, b)) in narrow.iter().zip(&wide) {
