@@ -197,8 +197,12 @@ pub fn study_html(study_dir: &Path) -> Result<String> {
             if bands.is_empty() {
                 String::new()
             } else {
+                let every = match s["convergence_every_s"].as_f64() {
+                    Some(e) => format!("; maxima over the output times {e} s apart"),
+                    None => String::new(),
+                };
                 format!(
-                    " Perturbation convergence: {} of {} (output, band) pairs diverge (max|o_k|/max|o_0| grows with k).",
+                    " Perturbation convergence: {} of {} (output, band) pairs diverge (max|o_k|/max|o_0| grows with k{every}).",
                     diverging,
                     bands.len()
                 )

@@ -147,3 +147,47 @@ fn a_diverging_series_is_an_error_in_strict_mode() {
     assert!(err.contains("does not converge in"), "{err}");
     assert!(err.contains("diverges and `solver.strict` is set"), "{err}");
 }
+
+/// Without `solver.strict` the same series is a warning, and the manifest
+/// gives its figures with the spacing of the output times their maxima
+/// are taken over (every fourth output step).
+#[test]
+fn a_diverging_series_is_a_warning_and_the_manifest_says_how_it_was_measured() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = std::fs::read_to_string(data("strict-perturbation.yaml"))
+        .unwrap()
+        .replace("strict: true", "strict: false");
+    let path = tmp.path().join("lenient.yaml");
+    std::fs::write(&path, study).unwrap();
+    let out = tmp.path().join("out");
+    let o = Command::cargo_bin("vbi-study")
+        .unwrap()
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("does not converge in"), "{err}");
+    let manifest: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(out.join("strict-perturbation/manifest.json")).unwrap(),
+    )
+    .unwrap();
+    let solver = &manifest["cases"][0]["solver"];
+    let every = solver["convergence_every_s"].as_f64().unwrap();
+    assert!((every - 4.0 * 0.002).abs() < 1e-15, "{solver}");
+    let bands = solver["convergence"].as_array().unwrap();
+    assert_eq!(
+        bands.len(),
+        5 * 3,
+        "5 outputs, 3 decades of 0.6-30 Hz: {solver}"
+    );
+    assert!(bands.iter().any(|b| b["diverging"] == true), "{solver}");
+    assert!(
+        bands
+            .iter()
+            .all(|b| b["ratios"].as_array().unwrap().len() == 2),
+        "{solver}"
+    );
+}

@@ -212,6 +212,7 @@ pub fn solver_info(h: &HistoryCase) -> crate::store::manifest::SolverInfo {
             grid.step / substeps as f64
         },
         integrator,
+        convergence_every_s: None,
         convergence: Vec::new(),
     }
 }

@@ -707,6 +707,8 @@ fn spectral_solver_info(
             substeps: r.schedule.substeps,
             internal_step_s: r.schedule.grid.step / r.schedule.substeps as f64,
             integrator: "classical RK4 on a crossing-aware grid",
+            convergence_every_s: order
+                .map(|_| crate::solve::perturbation::TERMS_EVERY as f64 * r.schedule.grid.step),
             convergence: outcome
                 .convergence
                 .iter()

@@ -14,7 +14,8 @@
 //! every output is `Σ_k o_k`, accelerations term by term from their own
 //! equations. The series need not converge (it does not for the bridge
 //! outputs with the paper's stiff contact): [`PerturbationFigures`] reports
-//! `max_t |o_k|` per order so the caller can say so.
+//! `max_t |o_k|` per order (over every [`TERMS_EVERY`]-th output time) so
+//! the caller can say so.
 
 use nalgebra::DMatrix;
 
@@ -249,8 +250,25 @@ fn entry<const W: usize>(
     }
 }
 
+/// Output steps between the output times whose order terms the
+/// convergence figures take their maxima over (with the last output
+/// time). Between them only each output's sum is made, which the tabulated
+/// maps read from each state once instead of once per order
+/// (`Tabulable::terms_every`): order 2's stepping does 1130 instead of 2640
+/// multiply–adds per lane at three output times of four on the paper case
+/// (BENCHMARKS.md, session 16). There every 4 output steps give band
+/// ratios within 0.43 % of those over every output time (every 12: 6.8 %,
+/// every 2: 0.08 %), and the same diverging flags.
+pub const TERMS_EVERY: usize = 4;
+
+/// Whether output time `n` of `times` carries every order's term.
+fn has_terms(n: usize, times: usize) -> bool {
+    n.is_multiple_of(TERMS_EVERY) || n + 1 == times
+}
+
 /// How fast the series converges: `max_t |o_k(ω_j, t)|` of every output,
-/// order and frequency, `term_max[(o * (order + 1) + k) * freqs + j]`.
+/// order and frequency over the output times [`TERMS_EVERY`] steps apart
+/// and the last, `term_max[(o * (order + 1) + k) * freqs + j]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PerturbationFigures {
     pub order: usize,
@@ -582,7 +600,8 @@ pub fn solve_perturbation(
                 &mut block_scratch,
             );
             s.terms(observables, lanes, u, v, &a, &forces, &mut rows);
-            record(&rows, step, &mut total, &mut out, &mut figures);
+            let figures = has_terms(step, schedule.grid.len()).then_some(&mut figures);
+            record(&rows, step, &mut total, &mut out, figures);
         },
     );
     figures.finish();
@@ -590,22 +609,42 @@ pub fn solve_perturbation(
 }
 
 /// Sums each output's order terms (`rows`, the layout of
-/// [`Series::terms`]) into `out` at output time `n` and keeps each term's
-/// largest `|o_k|²` in `figures` (the root is taken by
-/// [`PerturbationFigures::finish`]). Inlined into its callers, so that in
-/// the maps' dispatched stepping (`StepMaps::run`) `mul_add` is the CPU's
-/// fused instruction rather than a call to libm's `fma` (the same bits
-/// either way).
+/// [`Series::terms`]) into `out` at output time `n` and, with `figures`,
+/// keeps each term's largest `|o_k|²` there (the root is taken by
+/// [`PerturbationFigures::finish`]). Rows of one sum per output (the maps'
+/// output times between [`TERMS_EVERY`]) are stored as they are. Inlined
+/// into its callers, so that in the maps' dispatched stepping
+/// (`StepMaps::run`) `mul_add` is the CPU's fused instruction rather than
+/// a call to libm's `fma` (the same bits either way).
 #[inline(always)]
 fn record(
     rows: &[f64],
     n: usize,
     total: &mut [f64],
     out: &mut FrfChunk,
-    figures: &mut PerturbationFigures,
+    figures: Option<&mut PerturbationFigures>,
 ) {
-    let (l, lanes) = (figures.freqs_hz.len(), total.len());
+    let lanes = total.len();
+    let Some(figures) = figures else {
+        let outputs = out.outputs;
+        let orders = rows.len() / (outputs * lanes);
+        for (o, terms) in rows.chunks_exact(orders * lanes).enumerate() {
+            match orders {
+                1 => out.store(o, n, terms),
+                _ => {
+                    total.fill(0.0);
+                    for term in terms.chunks_exact(lanes) {
+                        total.iter_mut().zip(term).for_each(|(t, &x)| *t += x);
+                    }
+                    out.store(o, n, total);
+                }
+            }
+        }
+        return;
+    };
+    let l = figures.freqs_hz.len();
     let orders = figures.order + 1;
+    assert_eq!(rows.len(), figures.outputs * orders * lanes, "every term");
     for (o, terms) in rows.chunks_exact(orders * lanes).enumerate() {
         total.fill(0.0);
         for (k, term) in terms.chunks_exact(lanes).enumerate() {
@@ -656,6 +695,10 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
 
     fn output_rows(&self) -> usize {
         self.observables.len() * (self.system.order + 1)
+    }
+
+    fn terms_every(&self) -> usize {
+        TERMS_EVERY
     }
 
     fn outputs(
@@ -741,7 +784,10 @@ pub fn solve_perturbation_with(
         &u,
         &v,
         #[inline(always)]
-        |n, rows| record(rows, n, &mut total, &mut out, &mut figures),
+        |n, rows| {
+            let figures = has_terms(n, times).then_some(&mut figures);
+            record(rows, n, &mut total, &mut out, figures)
+        },
     );
     figures.finish();
     (out, figures)
@@ -805,6 +851,60 @@ mod tests {
         for (a, b) in lane_figs.term_max.iter().zip(&tab_figs.term_max) {
             assert!((a - b).abs() <= 1e-10 * a.abs().max(1e-300), "{a} {b}");
         }
+    }
+
+    /// Both solves' figures are each term's largest `|o_k|` over the output
+    /// times [`TERMS_EVERY`] steps apart and the last: against the terms
+    /// at every output time as the differences of the sums of orders 0, 1
+    /// and 2, whose maxima over all output times are larger somewhere (so
+    /// that it is the sampling that is checked), on a window whose last
+    /// output time is not a multiple of [`TERMS_EVERY`].
+    #[test]
+    fn figures_are_the_terms_maxima_at_the_sampled_output_times() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.53, 0.001);
+        let times = grid.len();
+        assert_ne!((times - 1) % TERMS_EVERY, 0, "a last output time between");
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let obs = vec![
+            Observable::bridge_point(&sys, 0, 0.5, Quantity::Acceleration),
+            Observable::ContactForce { wheel: 0 },
+        ];
+        let freqs: Vec<f64> = (0..4).map(|j| 0.7 + 14.9 * j as f64).collect();
+        let sums: Vec<FrfChunk> = (0..=2)
+            .map(|k| solve_perturbation(&sys, &sch, &freqs, &obs, k).0)
+            .collect();
+        let (_, lane_figs) = solve_perturbation(&sys, &sch, &freqs, &obs, 2);
+        let maps = perturbation_maps(&sys, &sch, &obs, 2, freqs[3], false);
+        let (_, map_figs) = solve_perturbation_with(&maps, &sys, &freqs, &obs, 2, times);
+        let mut all_larger = 0;
+        for o in 0..obs.len() {
+            for k in 0..=2 {
+                for j in 0..freqs.len() {
+                    let term = |n: usize| match k {
+                        0 => sums[0].amplitude(o, n, j).norm(),
+                        _ => (sums[k].amplitude(o, n, j) - sums[k - 1].amplitude(o, n, j)).norm(),
+                    };
+                    let max_of =
+                        |ns: &mut dyn Iterator<Item = usize>| ns.map(term).fold(0.0, f64::max);
+                    let sampled = max_of(&mut (0..times).filter(|&n| has_terms(n, times)));
+                    if max_of(&mut (0..times)) > sampled * (1.0 + 1e-6) {
+                        all_larger += 1;
+                    }
+                    for (solve, figs) in [("lanes", &lane_figs), ("maps", &map_figs)] {
+                        let got = figs.term(o, k, j);
+                        assert!(
+                            (got - sampled).abs() <= 1e-9 * sampled,
+                            "{solve}: output {o}, order {k}, frequency {j}: {got} against {sampled}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            all_larger > 0,
+            "every output time's maxima are the sampled ones"
+        );
     }
 
     /// Four rows at a time give each row's sum with exactly

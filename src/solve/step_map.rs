@@ -45,6 +45,13 @@
 //! them, straight from its lanes (`shifted_row`), so no map to an inner
 //! time is held.
 //!
+//! The perturbation series' outputs are sums of order terms, each of which
+//! reads its own and the lower orders' states: only the output times whose
+//! terms its convergence figures read keep a row per term
+//! (`Tabulable::terms_every`); at the others each output's terms are
+//! summed into one row before they are composed, which reads every state
+//! once (1130 instead of 2640 multiply–adds per lane on the paper case).
+//!
 //! The perturbation series' maps are block lower-triangular Toeplitz over
 //! its orders, and so are their products: only the first block column of
 //! a product is summed, the others are copies of it.
@@ -330,6 +337,11 @@ impl Packed {
 
     fn bytes(&self) -> usize {
         (self.rows.len() + self.tiles.len()) * 4 + self.panels.len() * 20
+    }
+
+    /// Destination rows.
+    fn n_rows(&self) -> usize {
+        self.rows.len()
     }
 
     /// `out[row] = Σ coef · x[op]` for lanes `first .. first + W`: rows of
@@ -768,6 +780,14 @@ pub(crate) trait Tabulable {
     /// (and the track only at `k = 0`), so that the rows' response to
     /// block 0's states gives them all.
     fn output_rows(&self) -> usize;
+    /// With several [`Self::blocks`], the output times that carry every
+    /// block's term: those a multiple of this many output steps apart (and
+    /// the strides' starts and the last, which must be among them). The
+    /// others carry each output's sum over the blocks only, one row per
+    /// output in the order of the groups.
+    fn terms_every(&self) -> usize {
+        1
+    }
     /// The outputs of every lane at output time `t` (configured at `side`)
     /// into `out[row * lanes + l]`, the track input of lane `l` being
     /// `exc`'s (`r`, `ṙ`).
@@ -1127,6 +1147,21 @@ fn rows_by_blocks(m: &[f64], n: usize, n_cols: usize, block: &[u32]) -> Vec<Vec<
         }
     }
     groups.into_iter().map(|(_, rows)| rows).collect()
+}
+
+/// Each group of `blocks` rows of `m` (`cols` wide), summed in row order:
+/// an output's sum over the blocks from its terms.
+fn summed_terms(m: &[f64], blocks: usize, cols: usize) -> Vec<f64> {
+    let mut out = vec![0.0; m.len() / blocks];
+    for (sum, terms) in out
+        .chunks_exact_mut(cols)
+        .zip(m.chunks_exact(blocks * cols))
+    {
+        for term in terms.chunks_exact(cols) {
+            sum.iter_mut().zip(term).for_each(|(s, &t)| *s += t);
+        }
+    }
+    out
 }
 
 /// The nonzero pattern of a row-major matrix as one bit mask per row.
@@ -1531,6 +1566,11 @@ pub(crate) fn tabulate<S: Tabulable>(
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
     let n_blocks = probe.blocks();
     let invariant = probe.invariant_blocks();
+    let every = probe.terms_every();
+    assert!(
+        stride.is_multiple_of(every),
+        "the strides' starts carry the terms"
+    );
     let mut probe = probe;
     let scratch_rows = probe.staged().scratch_rows();
     drop(probe);
@@ -1729,23 +1769,34 @@ pub(crate) fn tabulate<S: Tabulable>(
     // lanes, [`shifted_row`]'s rows), and its track input the piece's
     // input at `t_n`. Rows in the natural coordinates, whatever the basis:
     // the output rows read only a few of them.
+    // Output time n's rows are every block's terms where it is a multiple
+    // of `every`, else each output's sum over the blocks
+    // ([`Tabulable::terms_every`]): summed here, so that its map reads
+    // each state once per output instead of once per term.
     let inner_dense = |w: &mut Worker<S>, n: usize, ts: &[f64], lanes: usize| {
-        let o = output_dense(w, n, true);
+        let mut o = output_dense(w, n, true);
+        let rows = match n_blocks > 1 && !n.is_multiple_of(every) {
+            true => {
+                o = summed_terms(&o, n_blocks, out_cols);
+                output_rows / n_blocks
+            }
+            false => output_rows,
+        };
         let j = stage_index(ts, schedule.grid.time(n), tol)
             .expect("an inner output time is a stage time of its stride");
         let cols = states + ts.len() * wheels;
-        let mut m = vec![0.0; output_rows * cols];
+        let mut m = vec![0.0; rows * cols];
         let (u, v) = (&w.u, &w.v);
         let to_n = |s: usize, dst: &mut [f64]| shifted_row(u, v, dofs, per_block, lanes, s, dst);
         let row_buf = zeroed(&mut w.row, cols);
-        compose_rows(&o, output_rows, out_cols, states, to_n, row_buf, &mut m);
-        for r in 0..output_rows {
+        compose_rows(&o, rows, out_cols, states, to_n, row_buf, &mut m);
+        for r in 0..rows {
             let row = &mut m[r * cols..(r + 1) * cols];
             for k in 0..wheels {
                 row[states + j * wheels + k] += o[r * out_cols + states + k];
             }
         }
-        m
+        (m, rows)
     };
     let stride_map = |w: &mut Worker<S>, i: usize| {
         let (ivs, ts) = (strides[i].clone(), &times[i]);
@@ -1775,7 +1826,7 @@ pub(crate) fn tabulate<S: Tabulable>(
             }
         };
         let mut acc: Option<Vec<f64>> = None;
-        let mut inner_rows: Vec<Vec<f64>> = Vec::new();
+        let mut inner_rows: Vec<(Vec<f64>, usize)> = Vec::new();
         for (p, piece) in pieces.iter().enumerate() {
             let last = p + 1 == pieces.len();
             // A lone piece is the stride: its own stage times, its fold.
@@ -1799,13 +1850,13 @@ pub(crate) fn tabulate<S: Tabulable>(
             // The output rows at the piece's inner times (and at its end
             // unless it is the last), made as the tabulation passes them.
             let mut at_inner = |w: &mut Worker<S>, k: usize, lanes: usize| {
-                let mut m = inner_dense(w, piece.start + k, ts_p, lanes);
-                fold(&mut m, output_rows, &mut w.folded);
+                let (mut m, rows) = inner_dense(w, piece.start + k, ts_p, lanes);
+                fold(&mut m, rows, &mut w.folded);
                 if let Some(a) = &acc {
-                    chain(&m, a, output_rows, n_cols, stacking, false, &mut w.folded);
+                    chain(&m, a, rows, n_cols, stacking, false, &mut w.folded);
                     std::mem::swap(&mut m, &mut w.folded);
                 }
-                inner_rows.push(m);
+                inner_rows.push((m, rows));
             };
             dense_map(w, piece.clone(), ts_p, basis.as_ref(), !last, &mut at_inner);
             let mut m = std::mem::take(&mut w.m);
@@ -1825,8 +1876,8 @@ pub(crate) fn tabulate<S: Tabulable>(
         let map = intern(w, packed);
         let inner = inner_rows
             .iter()
-            .map(|m| {
-                let groups = rows_by_blocks(m, output_rows, n_cols, &block);
+            .map(|(m, rows)| {
+                let groups = rows_by_blocks(m, *rows, n_cols, &block);
                 let packed = Packed::new(m, n_cols, &identity, &groups, &block, &mut w.local);
                 intern(w, packed)
             })
@@ -1919,7 +1970,7 @@ impl StepMaps {
         self.v_inv.is_some()
     }
 
-    /// Output rows per output time.
+    /// Output rows per output time where every term is kept (elsewhere one sum per output).
     pub fn output_rows(&self) -> usize {
         self.output_rows
     }
@@ -1928,7 +1979,9 @@ impl StepMaps {
     /// `2·input.freqs()`, [`super::frf::initial_state`]'s layout, the
     /// first `u.len()` DOFs of the state; the rest start at rest) and calls
     /// `observe(n, rows)` with the output rows at every output time `t_n`
-    /// (`rows[row * lanes + l]`).
+    /// (`rows[row * lanes + l]`): all [`Self::output_rows`] where
+    /// [`Tabulable::terms_every`] has every block's term, else one sum per
+    /// output.
     pub(crate) fn run(
         &self,
         input: &HarmonicInput,
@@ -2005,7 +2058,7 @@ impl StepMaps {
                     for (k, inner) in s.inner.iter().enumerate() {
                         per_block!(lanes, wide: wide, |first, W| inner
                             .apply::<W>(&self.pool, &x, ls, &mut out, lanes, first));
-                        observe(n + k + 1, &out);
+                        observe(n + k + 1, &out[..inner.n_rows() * lanes]);
                     }
                     per_block!(lanes, wide: wide, |first, W| s
                         .map
@@ -2263,6 +2316,34 @@ mod tests {
     fn bits(seen: &[(usize, Vec<f64>)]) -> Vec<(usize, Vec<u64>)> {
         let row_bits = |rows: &[f64]| rows.iter().map(|x| x.to_bits()).collect();
         seen.iter().map(|(n, rows)| (*n, row_bits(rows))).collect()
+    }
+
+    /// The series' maps give every order's term at the output times
+    /// `terms_every` apart, the strides' starts and the last, and one sum
+    /// per output between; the exact solve's every output at every time.
+    #[test]
+    fn terms_only_where_the_figures_read_them() {
+        let sys = paper_system();
+        let grid = TimeGrid::new(0.13, 0.001);
+        let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
+        let obs = outputs(&sys);
+        let freqs = [1.5, 20.5];
+        let every = crate::solve::perturbation::TERMS_EVERY;
+        let stride = stride_of(Method::Perturbation { order: 2 });
+        assert!(every > 1 && stride > every && stride.is_multiple_of(every));
+        let series = crate::solve::perturbation_maps(&sys, &sch, &obs, 2, 20.5, false);
+        let exact = exact_maps(&sys, &sch, &obs, 20.5, false);
+        let last = grid.len() - 1;
+        assert_ne!(last % every, 0, "a last output time between");
+        for (maps, terms) in [(&series, 3), (&exact, 1)] {
+            let seen = stepped(maps, &sys, &freqs, false);
+            assert_eq!(seen.len(), grid.len());
+            for (n, rows) in seen {
+                let all = n % every == 0 || n == last;
+                let want = if all { terms } else { 1 } * obs.len() * 2 * freqs.len();
+                assert_eq!(rows.len(), want, "output time {n}, {terms} terms");
+            }
+        }
     }
 
     /// Maps tabulated on three threads (three pools of tiles) step to the

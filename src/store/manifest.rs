@@ -54,7 +54,8 @@ pub struct BandInfo {
     pub output: String,
     pub lo_hz: f64,
     pub hi_hz: f64,
-    /// `max|o_k| / max|o_0|`, k = 1 … order.
+    /// `max|o_k| / max|o_0|`, k = 1 … order, maxima over the band's
+    /// frequencies and the output times `convergence_every_s` apart.
     pub ratios: Vec<f64>,
     pub diverging: bool,
 }
@@ -67,6 +68,9 @@ pub struct SolverInfo {
     pub substeps: usize,
     pub internal_step_s: f64,
     pub integrator: &'static str,
+    /// Spacing (s) of the output times the convergence figures take their
+    /// maxima over (and the last); perturbation solves only.
+    pub convergence_every_s: Option<f64>,
     pub convergence: Vec<BandInfo>,
 }
 
