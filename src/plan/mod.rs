@@ -32,8 +32,11 @@ use crate::study::{Case, LoadedStudy, StudyDoc};
 /// track input at a stride's Chebyshev nodes instead of its stage times
 /// and are composed from pieces of strides of 16 (exact) and 12 (series)
 /// intervals: σ within 1e-13 (exact) and 1.3e-12 (series) of each
-/// output's peak, rounding again).
-pub const KEY_FORMAT: u32 = 9;
+/// output's peak, rounding again; 10: the series' convergence figures are
+/// maxima over every fourth output time, and its maps sum the order terms
+/// before composing the rows between: σ within 5.1e-13 of itself, the
+/// exact solve's bits unchanged).
+pub const KEY_FORMAT: u32 = 10;
 
 /// Samples per Monte Carlo batch.
 pub const MC_BATCH: u64 = 64;

@@ -14,8 +14,8 @@
 //! every output is `Σ_k o_k`, accelerations term by term from their own
 //! equations. The series need not converge (it does not for the bridge
 //! outputs with the paper's stiff contact): [`PerturbationFigures`] reports
-//! `max_t |o_k|` per order (over every [`TERMS_EVERY`]-th output time) so
-//! the caller can say so.
+//! `max_t |o_k|` per order (over every [`TERMS_EVERY`]-th output time and
+//! the last) so the caller can say so.
 
 use nalgebra::DMatrix;
 
@@ -254,7 +254,7 @@ fn entry<const W: usize>(
 /// convergence figures take their maxima over (with the last output
 /// time). Between them only each output's sum is made, which the tabulated
 /// maps read from each state once instead of once per order
-/// (`Tabulable::terms_every`): order 2's stepping does 1130 instead of 2640
+/// (`step_map::keeps_terms`): order 2's stepping does 1130 instead of 2640
 /// multiply–adds per lane at three output times of four on the paper case
 /// (BENCHMARKS.md, session 16). There every 4 output steps give band
 /// ratios within 0.43 % of those over every output time (every 12: 6.8 %,
@@ -625,6 +625,9 @@ fn record(
     figures: Option<&mut PerturbationFigures>,
 ) {
     let lanes = total.len();
+    if rows.is_empty() {
+        return;
+    }
     let Some(figures) = figures else {
         let outputs = out.outputs;
         let orders = rows.len() / (outputs * lanes);
@@ -695,10 +698,6 @@ impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
 
     fn output_rows(&self) -> usize {
         self.observables.len() * (self.system.order + 1)
-    }
-
-    fn terms_every(&self) -> usize {
-        TERMS_EVERY
     }
 
     fn outputs(
@@ -775,6 +774,7 @@ pub fn solve_perturbation_with(
     times: usize,
 ) -> (FrfChunk, PerturbationFigures) {
     let lanes = 2 * freqs_hz.len();
+    assert_eq!(maps.times(), times, "the maps' output times");
     let mut out = FrfChunk::zeros(freqs_hz, times, observables.len());
     let mut figures = PerturbationFigures::zeros(order, observables.len(), freqs_hz);
     let mut total = vec![0.0; lanes];
@@ -803,28 +803,32 @@ mod tests {
     /// Over the first crossings, the tabulated maps give the lane solve's
     /// sums and term sizes to rounding: in the block basis on the paper's
     /// case and with 10 modes per span (a larger, worse conditioned basis),
-    /// and in the natural basis a refused one falls back to.
+    /// and in the natural basis a refused one falls back to; and at orders
+    /// 1 and 0 (two blocks of terms summed between the figures' times, and
+    /// one).
     #[test]
     fn maps_reproduce_the_rk4_series() {
         use crate::model::testing::paper_system_on;
         use crate::model::vehicle::{FourAxleParams, Vehicle};
         let paper = paper_system();
         let ten_modes = paper_system_on(Vehicle::four_axle(&FourAxleParams::paper()), 10);
-        for (case, sys, basis) in [
-            ("paper", &paper, true),
-            ("10 modes", &ten_modes, true),
-            ("paper, natural basis", &paper, false),
+        for (case, sys, basis, order) in [
+            ("paper", &paper, true, 2),
+            ("10 modes", &ten_modes, true, 2),
+            ("paper, natural basis", &paper, false, 2),
+            ("paper, order 1", &paper, true, 1),
+            ("paper, order 0", &paper, true, 0),
         ] {
-            series_matches_lanes(case, sys, basis);
+            series_matches_lanes(case, sys, basis, order);
         }
     }
 
-    fn series_matches_lanes(case: &str, sys: &System, basis: bool) {
+    fn series_matches_lanes(case: &str, sys: &System, basis: bool, order: usize) {
         // Past the leading wheel's entry on span 2 (0.5 s): support
         // crossings inside strides, and a short last stride.
         let grid = TimeGrid::new(0.52, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        let stride = crate::solve::step_map::stride_of(Method::Perturbation { order: 2 });
+        let stride = crate::solve::step_map::stride_of(Method::Perturbation { order });
         assert_ne!(grid.steps % stride, 0, "a short last stride");
         assert!(
             (0..grid.steps).any(|n| n % stride != 0 && sch.intervals[n].len() > 2),
@@ -839,10 +843,10 @@ mod tests {
             Observable::ContactForce { wheel: 0 },
         ];
         let freqs: Vec<f64> = (0..5).map(|j| 1.1 + 11.3 * j as f64).collect();
-        let (lane, lane_figs) = solve_perturbation(sys, &sch, &freqs, &obs, 2);
-        let maps = series_maps(sys, &sch, &obs, 2, freqs[freqs.len() - 1], true, basis);
+        let (lane, lane_figs) = solve_perturbation(sys, &sch, &freqs, &obs, order);
+        let maps = series_maps(sys, &sch, &obs, order, freqs[freqs.len() - 1], true, basis);
         assert_eq!(maps.in_block_basis(), basis, "{case}");
-        let (tab, tab_figs) = solve_perturbation_with(&maps, sys, &freqs, &obs, 2, grid.len());
+        let (tab, tab_figs) = solve_perturbation_with(&maps, sys, &freqs, &obs, order, grid.len());
         // Per output: the peaks differ by orders of magnitude between outputs.
         for o in 0..obs.len() {
             let rel = lane.max_diff_over_peak(&tab, o);

@@ -48,7 +48,7 @@
 //! The perturbation series' outputs are sums of order terms, each of which
 //! reads its own and the lower orders' states: only the output times whose
 //! terms its convergence figures read keep a row per term
-//! (`Tabulable::terms_every`); at the others each output's terms are
+//! (`keeps_terms`); at the others each output's terms are
 //! summed into one row before they are composed, which reads every state
 //! once (1130 instead of 2640 multiply–adds per lane on the paper case).
 //!
@@ -703,6 +703,22 @@ pub(crate) fn stride_of(method: Method) -> usize {
     }
 }
 
+/// Whether the maps of `method` give every block's term of the outputs at
+/// the output time `n` inside a stride: for the perturbation series, at
+/// the output times its convergence figures read
+/// ([`super::perturbation::TERMS_EVERY`] apart; the strides' starts and
+/// the last output time have every term anyway). At the others each
+/// output is one row, the sum of its terms.
+pub(crate) fn keeps_terms(method: Method, n: usize) -> bool {
+    match method {
+        Method::Exact => true,
+        Method::Perturbation { .. } => n.is_multiple_of(super::perturbation::TERMS_EVERY),
+    }
+}
+
+// The strides' starts are among the output times the figures read.
+const _: () = assert!(SERIES_STRIDE.is_multiple_of(super::perturbation::TERMS_EVERY));
+
 /// Output intervals `method`'s tabulation runs through RK4 at a time.
 fn piece_of(method: Method) -> usize {
     match method {
@@ -780,14 +796,6 @@ pub(crate) trait Tabulable {
     /// (and the track only at `k = 0`), so that the rows' response to
     /// block 0's states gives them all.
     fn output_rows(&self) -> usize;
-    /// With several [`Self::blocks`], the output times that carry every
-    /// block's term: those a multiple of this many output steps apart (and
-    /// the strides' starts and the last, which must be among them). The
-    /// others carry each output's sum over the blocks only, one row per
-    /// output in the order of the groups.
-    fn terms_every(&self) -> usize {
-        1
-    }
     /// The outputs of every lane at output time `t` (configured at `side`)
     /// into `out[row * lanes + l]`, the track input of lane `l` being
     /// `exc`'s (`r`, `ṙ`).
@@ -1249,7 +1257,8 @@ const MAP_BUDGET: f64 = 256e6;
 /// RK4 stage for the sparse operator of `n` DOFs. The perturbation
 /// series of order `K` couples every state through `C̄, K̄`: its maps are
 /// block lower-triangular over the `K + 1` orders, about `(2n)²(K+1)(K+2)/2`
-/// plus the inputs and the inner output rows (every order's), against about
+/// plus the inputs and the inner output rows (every order's where
+/// `keeps_terms`, else their sums), against about
 /// `20·n` per order and stage. Tabulating costs one RK4 solve of about
 /// `2n + wheels·stage times of a piece` lanes (the orders' blocks are
 /// shifted copies of order 0's), so the maps need enough frequencies to
@@ -1313,7 +1322,11 @@ pub fn tabulation_pays(
             }
             Method::Perturbation { order } => {
                 let (m, k) = (2.0 * n as f64, (order + 1) as f64);
-                let inner_rows = inner * outputs as f64 * k * (k * m + inner_inputs);
+                let kept = (ivs.start + 1..ivs.end)
+                    .filter(|&n| keeps_terms(method, n))
+                    .count() as f64;
+                let rows = kept * k + (inner - kept);
+                let inner_rows = rows * outputs as f64 * (k * m + inner_inputs);
                 dense += m * m * k * (k + 1.0) / 2.0 + k * m * inputs + inner_rows;
                 // The order-to-same-order blocks are shared by the strides.
                 stored += m * m * k * (k - 1.0) / 2.0 + k * m * inputs + inner_rows;
@@ -1566,11 +1579,6 @@ pub(crate) fn tabulate<S: Tabulable>(
     let (dofs, output_rows) = (probe.dofs(), probe.output_rows());
     let n_blocks = probe.blocks();
     let invariant = probe.invariant_blocks();
-    let every = probe.terms_every();
-    assert!(
-        stride.is_multiple_of(every),
-        "the strides' starts carry the terms"
-    );
     let mut probe = probe;
     let scratch_rows = probe.staged().scratch_rows();
     drop(probe);
@@ -1769,13 +1777,12 @@ pub(crate) fn tabulate<S: Tabulable>(
     // lanes, [`shifted_row`]'s rows), and its track input the piece's
     // input at `t_n`. Rows in the natural coordinates, whatever the basis:
     // the output rows read only a few of them.
-    // Output time n's rows are every block's terms where it is a multiple
-    // of `every`, else each output's sum over the blocks
-    // ([`Tabulable::terms_every`]): summed here, so that its map reads
-    // each state once per output instead of once per term.
+    // Output time n's rows are every block's terms where `keeps_terms`,
+    // else each output's sum over the blocks: summed here, so that its map
+    // reads each state once per output instead of once per term.
     let inner_dense = |w: &mut Worker<S>, n: usize, ts: &[f64], lanes: usize| {
         let mut o = output_dense(w, n, true);
-        let rows = match n_blocks > 1 && !n.is_multiple_of(every) {
+        let rows = match n_blocks > 1 && !keeps_terms(method, n) {
             true => {
                 o = summed_terms(&o, n_blocks, out_cols);
                 output_rows / n_blocks
@@ -1965,6 +1972,11 @@ impl StepMaps {
             + self.pool.bytes()
     }
 
+    /// Output times the maps run through (the intervals' and one).
+    pub fn times(&self) -> usize {
+        self.steps.iter().map(StepMap::intervals).sum::<usize>() + 1
+    }
+
     /// Whether the state is held in a [`BlockBasis`].
     pub fn in_block_basis(&self) -> bool {
         self.v_inv.is_some()
@@ -1979,9 +1991,9 @@ impl StepMaps {
     /// `2·input.freqs()`, [`super::frf::initial_state`]'s layout, the
     /// first `u.len()` DOFs of the state; the rest start at rest) and calls
     /// `observe(n, rows)` with the output rows at every output time `t_n`
-    /// (`rows[row * lanes + l]`): all [`Self::output_rows`] where
-    /// [`Tabulable::terms_every`] has every block's term, else one sum per
-    /// output.
+    /// (`rows[row * lanes + l]`): all [`Self::output_rows`] at the strides'
+    /// starts, the last output time and where [`keeps_terms`], else one
+    /// sum per output (in the order of the outputs).
     pub(crate) fn run(
         &self,
         input: &HarmonicInput,
@@ -2319,8 +2331,9 @@ mod tests {
     }
 
     /// The series' maps give every order's term at the output times
-    /// `terms_every` apart, the strides' starts and the last, and one sum
-    /// per output between; the exact solve's every output at every time.
+    /// `TERMS_EVERY` apart (the strides' starts among them) and the last,
+    /// and one sum per output between; the exact solve's every output at
+    /// every time.
     #[test]
     fn terms_only_where_the_figures_read_them() {
         let sys = paper_system();
