@@ -149,8 +149,8 @@ fn a_diverging_series_is_an_error_in_strict_mode() {
 }
 
 /// Without `solver.strict` the same series is a warning, and the manifest
-/// gives its figures with the spacing of the output times their maxima
-/// are taken over (every fourth output step).
+/// and the report give its figures with the spacing of the output times
+/// their maxima are taken over (every fourth output step).
 #[test]
 fn a_diverging_series_is_a_warning_and_the_manifest_says_how_it_was_measured() {
     let tmp = tempfile::tempdir().unwrap();
@@ -189,5 +189,17 @@ fn a_diverging_series_is_a_warning_and_the_manifest_says_how_it_was_measured() {
             .iter()
             .all(|b| b["ratios"].as_array().unwrap().len() == 2),
         "{solver}"
+    );
+    let o = Command::cargo_bin("vbi-study")
+        .unwrap()
+        .arg("report")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(out.join("strict-perturbation/report.html")).unwrap();
+    assert!(
+        html.contains("maxima over the output times 0.008 s apart"),
+        "the report names the figures' spacing"
     );
 }
