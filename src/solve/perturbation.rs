@@ -261,9 +261,15 @@ fn entry<const W: usize>(
 /// every 2: 0.08 %), and the same diverging flags.
 pub const TERMS_EVERY: usize = 4;
 
+/// Whether the figures read the terms at output time `n` (and at the last,
+/// [`has_terms`]): what the tabulated maps keep every term at.
+pub(crate) fn figures_read(n: usize) -> bool {
+    n.is_multiple_of(TERMS_EVERY)
+}
+
 /// Whether output time `n` of `times` carries every order's term.
 fn has_terms(n: usize, times: usize) -> bool {
-    n.is_multiple_of(TERMS_EVERY) || n + 1 == times
+    figures_read(n) || n + 1 == times
 }
 
 /// How fast the series converges: `max_t |o_k(ω_j, t)|` of every output,
@@ -612,7 +618,7 @@ pub fn solve_perturbation(
 /// [`Series::terms`]) into `out` at output time `n` and, with `figures`,
 /// keeps each term's largest `|o_k|²` there (the root is taken by
 /// [`PerturbationFigures::finish`]). Rows of one sum per output (the maps'
-/// output times between [`TERMS_EVERY`]) are stored as they are. Inlined
+/// output times between [`TERMS_EVERY`]) are a sum of one term. Inlined
 /// into its callers, so that in the maps' dispatched stepping
 /// (`StepMaps::run`) `mul_add` is the CPU's fused instruction rather than
 /// a call to libm's `fma` (the same bits either way).
@@ -624,43 +630,36 @@ fn record(
     out: &mut FrfChunk,
     figures: Option<&mut PerturbationFigures>,
 ) {
-    let lanes = total.len();
-    if rows.is_empty() {
-        return;
-    }
-    let Some(figures) = figures else {
-        let outputs = out.outputs;
-        let orders = rows.len() / (outputs * lanes);
-        for (o, terms) in rows.chunks_exact(orders * lanes).enumerate() {
-            match orders {
-                1 => out.store(o, n, terms),
-                _ => {
-                    total.fill(0.0);
-                    for term in terms.chunks_exact(lanes) {
-                        total.iter_mut().zip(term).for_each(|(t, &x)| *t += x);
-                    }
-                    out.store(o, n, total);
-                }
-            }
-        }
+    let (lanes, l) = (total.len(), total.len() / 2);
+    // No outputs or no frequencies: nothing to record.
+    let Some(orders) = rows.len().checked_div(out.outputs * lanes) else {
         return;
     };
-    let l = figures.freqs_hz.len();
-    let orders = figures.order + 1;
-    assert_eq!(rows.len(), figures.outputs * orders * lanes, "every term");
+    let mut figures = figures.inspect(|f| assert_eq!(orders, f.order + 1, "every term"));
     for (o, terms) in rows.chunks_exact(orders * lanes).enumerate() {
         total.fill(0.0);
         for (k, term) in terms.chunks_exact(lanes).enumerate() {
-            let row = (o * orders + k) * l;
-            // Whole slices zipped, so that the loop is vectorised.
+            // Whole slices zipped, so that the loops are vectorised.
             let (total_re, total_im) = total.split_at_mut(l);
             let (re, im) = term.split_at(l);
-            let slots = &mut figures.term_max[row..row + l];
             let sums = total_re.iter_mut().zip(total_im.iter_mut());
-            for (((tr, ti), (&r, &i)), slot) in sums.zip(re.iter().zip(im)).zip(slots) {
-                *tr += r;
-                *ti += i;
-                *slot = slot.max(r.mul_add(r, i * i));
+            let terms = re.iter().zip(im);
+            match figures.as_deref_mut() {
+                Some(f) => {
+                    let row = (o * orders + k) * l;
+                    let slots = &mut f.term_max[row..row + l];
+                    for (((tr, ti), (&r, &i)), slot) in sums.zip(terms).zip(slots) {
+                        *tr += r;
+                        *ti += i;
+                        *slot = slot.max(r.mul_add(r, i * i));
+                    }
+                }
+                None => {
+                    for ((tr, ti), (&r, &i)) in sums.zip(terms) {
+                        *tr += r;
+                        *ti += i;
+                    }
+                }
             }
         }
         out.store(o, n, total);

@@ -706,13 +706,13 @@ pub(crate) fn stride_of(method: Method) -> usize {
 /// Whether the maps of `method` give every block's term of the outputs at
 /// the output time `n` inside a stride: for the perturbation series, at
 /// the output times its convergence figures read
-/// ([`super::perturbation::TERMS_EVERY`] apart; the strides' starts and
-/// the last output time have every term anyway). At the others each
-/// output is one row, the sum of its terms.
+/// ([`super::perturbation::figures_read`]; the strides' starts and the
+/// last output time have every term anyway). At the others each output is
+/// one row, the sum of its terms.
 pub(crate) fn keeps_terms(method: Method, n: usize) -> bool {
     match method {
         Method::Exact => true,
-        Method::Perturbation { .. } => n.is_multiple_of(super::perturbation::TERMS_EVERY),
+        Method::Perturbation { .. } => super::perturbation::figures_read(n),
     }
 }
 
@@ -1776,10 +1776,10 @@ pub(crate) fn tabulate<S: Tabulable>(
     // rows times the map to the state at `t_n` (in the worker's `lanes`
     // lanes, [`shifted_row`]'s rows), and its track input the piece's
     // input at `t_n`. Rows in the natural coordinates, whatever the basis:
-    // the output rows read only a few of them.
-    // Output time n's rows are every block's terms where `keeps_terms`,
-    // else each output's sum over the blocks: summed here, so that its map
-    // reads each state once per output instead of once per term.
+    // the output rows read only a few of them. The rows are every block's
+    // terms where `keeps_terms`, else each output's sum over the blocks,
+    // summed before the composition so that its map reads each state once
+    // per output instead of once per term.
     let inner_dense = |w: &mut Worker<S>, n: usize, ts: &[f64], lanes: usize| {
         let mut o = output_dense(w, n, true);
         let rows = match n_blocks > 1 && !keeps_terms(method, n) {
