@@ -6,7 +6,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{Configuration, System};
+use super::operator::Configuration;
+use super::system::System;
 
 impl System {
     /// `M`: vehicle masses and inertias, then modal masses `m l / 2`.
@@ -72,8 +73,10 @@ impl System {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{BLOCK, Excitation, testing::paper_system};
+    use super::super::operator::Excitation;
+    use super::super::testing::paper_system;
     use super::*;
+    use crate::lanes::{BLOCK, StateRows};
 
     /// Pseudo-random `u` (±5e-4), `u̇` (±5e-3), `r` (±5e-4), `ṙ` (±5e-3) of
     /// `lanes` lanes from a linear congruential sequence at `seed`.
@@ -111,7 +114,8 @@ mod tests {
                 static_loads: true,
             };
             let mut a = vec![0.0; n * lanes];
-            s.accelerations(&cfg, &u, &v, exc, lanes, &mut a, None, &mut Vec::new());
+            let x = StateRows::all(&u, &v, lanes);
+            s.accelerations(&cfg, exc, x, &mut a, None, &mut Vec::new());
 
             let m = s.mass_matrix();
             let (c, k) = s.operator_matrices(&cfg);
@@ -162,10 +166,11 @@ mod tests {
             };
             let (mut a, mut f) = (vec![0.0; n * w], vec![0.0; s.n_wheels() * w]);
             let fs = Some((&mut f[..], w));
-            s.accelerations_block::<BLOCK>(&cfg, &u, &v, w, exc, 0, &mut a, w, fs);
+            let x = StateRows::all(&u, &v, w);
+            s.accelerations_block::<BLOCK>(&cfg, exc, x, (&mut a, w), fs);
             let (mut b, mut g) = (vec![0.0; n * w], vec![0.0; s.n_wheels() * w]);
             let mut scratch = Vec::new();
-            s.accelerations(&cfg, &u, &v, exc, w, &mut b, Some(&mut g), &mut scratch);
+            s.accelerations(&cfg, exc, x, &mut b, Some(&mut g), &mut scratch);
             let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a), bits(&b), "t = {t}");
             assert_eq!(bits(&f), bits(&g), "t = {t}");

@@ -10,10 +10,10 @@
 //! arithmetic of the element-by-element scatter in the same order (element
 //! order per DOF), so the results are the same bits.
 
-use super::operator::{lane_barrier, row, row_mut};
 use super::vehicle::Vehicle;
+use crate::lanes::{lane_barrier, row, row_mut};
 
-/// The elements of one vehicle, flattened (built once per [`super::System`]).
+/// The elements of one vehicle, flattened (built once per [`super::system::System`]).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct ElementTable {
     /// `(term count, first element, elements)` of each run, in element order.

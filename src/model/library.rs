@@ -3,7 +3,7 @@
 //! entry cites where its numbers come from; values are as published (SI),
 //! with the per-what convention of the suspension stated in the docs.
 
-use super::Contact;
+use super::system::Contact;
 use super::vehicle::{ArticulatedParams, FourAxleParams, TwoAxleParams, Vehicle};
 
 /// How a preset is built.

@@ -1,7 +1,19 @@
 //! What a study can ask for: a DOF, a bridge point or a contact force, as
 //! displacement, velocity or acceleration (physics contract, "Observables").
 
-use super::System;
+use super::system::System;
+
+/// Every lane's response at one output time, rows of `lanes` lanes: the
+/// state `u`, `v`, its accelerations `a` and the dynamic contact forces
+/// (`forces[i * lanes + l]`).
+#[derive(Debug, Clone, Copy)]
+pub struct Response<'a> {
+    pub u: &'a [f64],
+    pub v: &'a [f64],
+    pub a: &'a [f64],
+    pub forces: &'a [f64],
+    pub lanes: usize,
+}
 
 /// Which time derivative of a displacement-like output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -63,22 +75,16 @@ impl Observable {
         }
     }
 
-    /// Evaluates the output for every lane into `out`, from displacements
-    /// `u`, velocities `v`, accelerations `a` and dynamic contact forces
-    /// `forces` (`forces[i * lanes + l]`). `static_loads` adds `P_i` to
-    /// contact forces (the mean problem).
-    #[allow(clippy::too_many_arguments)]
-    pub fn evaluate(
-        &self,
-        sys: &System,
-        u: &[f64],
-        v: &[f64],
-        a: &[f64],
-        forces: &[f64],
-        lanes: usize,
-        static_loads: bool,
-        out: &mut [f64],
-    ) {
+    /// Evaluates the output for every lane of `r` into `out`.
+    /// `static_loads` adds `P_i` to contact forces (the mean problem).
+    pub fn evaluate(&self, sys: &System, r: Response<'_>, static_loads: bool, out: &mut [f64]) {
+        let Response {
+            u,
+            v,
+            a,
+            forces,
+            lanes,
+        } = r;
         let pick = |q: Quantity| match q {
             Quantity::Displacement => u,
             Quantity::Velocity => v,
@@ -116,5 +122,20 @@ impl Observable {
                 }
             }
         }
+    }
+}
+
+/// Every output of `observables` for every lane of `r` into
+/// `rows[o * lanes + l]` ([`Observable::evaluate`]).
+pub fn evaluate_all(
+    observables: &[Observable],
+    sys: &System,
+    r: Response<'_>,
+    static_loads: bool,
+    rows: &mut [f64],
+) {
+    let lanes = r.lanes;
+    for (o, obs) in observables.iter().enumerate() {
+        obs.evaluate(sys, r, static_loads, &mut rows[o * lanes..(o + 1) * lanes]);
     }
 }

@@ -1,10 +1,12 @@
 //! The mean response (paper Eq. 25): the coupled system driven by the moving
 //! static wheel loads `P_i` on smooth track, from rest.
 
-use super::march;
-use super::rk4::Staged;
+use super::outputs::OutputState;
+use super::rk4::{Staged, march};
 use super::schedule::Schedule;
-use crate::model::operator::{RowSink, Rows};
+use crate::lanes::{RowSink, StateRows};
+use crate::model::observable::evaluate_all;
+use crate::model::operator::Rows;
 use crate::model::{Configuration, Excitation, Observable, System};
 
 /// `μ_o(t_n)` of each observable, `values[o * times + n]`; contact forces
@@ -44,25 +46,13 @@ impl Staged for MeanSystem<'_> {
     fn accelerations<const W: usize>(
         &self,
         k: usize,
-        first: usize,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
+        x: StateRows<'_>,
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
     ) {
         let exc = Excitation::STATIC_LOADS;
-        self.sys.accelerations_rows::<W>(
-            &self.cfg[k],
-            u,
-            v,
-            s_in,
-            exc,
-            first,
-            scratch,
-            sink,
-            Rows::All,
-        );
+        self.sys
+            .accelerations_rows::<W>(&self.cfg[k], exc, x, scratch, sink, Rows::All);
     }
 }
 
@@ -78,26 +68,16 @@ pub fn solve_mean(sys: &System, schedule: &Schedule, observables: &[Observable])
     };
     let mut cfg = sys.new_configuration();
     let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
-    let mut a = vec![0.0; n];
-    let mut forces = vec![0.0; sys.n_wheels()];
-    let mut kernel_scratch = Vec::new();
-    let mut one = [0.0];
+    let mut out = OutputState::default();
+    let mut rows = vec![0.0; observables.len()];
     march(&mut ms, schedule, 1, &mut u, &mut v, |k, m, u, v| {
         let t = schedule.grid.time(k);
         m.sys.configure(t, schedule.output_side(k), &mut cfg);
-        m.sys.accelerations(
-            &cfg,
-            u,
-            v,
-            Excitation::STATIC_LOADS,
-            1,
-            &mut a,
-            Some(&mut forces),
-            &mut kernel_scratch,
-        );
-        for (o, obs) in observables.iter().enumerate() {
-            obs.evaluate(m.sys, u, v, &a, &forces, 1, true, &mut one);
-            values[o * times + k] = one[0];
+        let x = StateRows::all(u, v, 1);
+        let r = out.response(m.sys, &cfg, Excitation::STATIC_LOADS, x);
+        evaluate_all(observables, m.sys, r, true, &mut rows);
+        for (o, &value) in rows.iter().enumerate() {
+            values[o * times + k] = value;
         }
     });
     MeanResponse {

@@ -1,70 +1,56 @@
 //! Integrators of the coupled equations: the exact time-dependent FRF, its
-//! perturbation series, the mean response to the moving static loads, and
-//! the step rule they share. Pure functions of a [`crate::model::System`].
+//! perturbation series, the mean response to the moving static loads,
+//! Monte Carlo samples and the step rule they share. Pure functions of a
+//! [`crate::model::System`].
+//!
+//! The stack, from the bottom: [`schedule`] (the time grid and RK4's
+//! substeps), [`rk4`] (the integrator over many lanes), [`input`] (the
+//! track waves and where each stage takes its input), [`step_map`] (the
+//! harmonic solves as tabulated linear maps, generic over the method),
+//! [`method`] (the methods and their maps' layout), then the solves:
+//! [`frf`] (exact), [`perturbation`] (with [`averaged`]), [`mean`],
+//! [`monte_carlo`], and the results ([`chunk`]). This file dispatches a
+//! chunk of frequencies to its method ([`solve_chunk`], [`maps_for`]).
 
-pub mod block_basis;
+pub mod averaged;
+pub mod chunk;
 pub mod frf;
+pub(crate) mod input;
 pub mod lti;
 pub mod mean;
+pub mod method;
 pub mod monte_carlo;
 pub mod moving_force;
-pub mod nodes;
+mod outputs;
 pub mod perturbation;
-pub mod product;
 pub mod rk4;
 pub mod schedule;
 pub mod step_map;
 pub mod step_rule;
 
-pub use frf::{FrfChunk, exact_maps, solve_exact, solve_exact_with};
+pub use chunk::FrfChunk;
+pub use frf::{exact_maps, solve_exact, solve_exact_with};
 pub use mean::{MeanResponse, solve_mean};
+pub use method::Method;
 pub use perturbation::{
     PerturbationFigures, perturbation_maps, solve_perturbation, solve_perturbation_with,
 };
 pub use schedule::{Schedule, TimeGrid};
-pub use step_map::{StepMaps, tabulation_pays};
+pub use step_map::StepMaps;
 
-use rk4::{Rk4, Staged};
-
-/// Integrates `sys` (`lanes` lanes) over `schedule` from `(u, v)`, calling
-/// `observe(n, sys, u, v)` at every output time `t_n` (including `t_0`,
-/// before the first step).
-pub(crate) fn march<S: Staged>(
-    sys: &mut S,
-    schedule: &Schedule,
-    lanes: usize,
-    u: &mut [f64],
-    v: &mut [f64],
-    mut observe: impl FnMut(usize, &mut S, &[f64], &[f64]),
-) {
-    let mut rk = Rk4::new(u.len() / lanes.max(1), sys.scratch_rows());
-    observe(0, sys, u, v);
-    for (n, interval) in schedule.intervals.iter().enumerate() {
-        for &s in interval {
-            rk.step(sys, s, lanes, u, v);
-        }
-        observe(n + 1, sys, u, v);
-    }
-}
-
-/// How the time-dependent FRF is computed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
-    /// Integrate the time-varying equations themselves.
-    Exact,
-    /// The perturbation series up to this order (paper Eqs. 15–18).
-    Perturbation { order: usize },
-}
+use crate::model::{Observable, System};
+use frf::ExactCost;
+use perturbation::SeriesCost;
 
 /// Solves one chunk of frequencies by `method`, through `maps` when given
 /// (tabulated by [`maps_for`] for the same system, schedule, observables
 /// and method, and a band reaching the chunk's frequencies: maps panic on
 /// a frequency above their band's top).
 pub fn solve_chunk(
-    sys: &crate::model::System,
+    sys: &System,
     schedule: &Schedule,
     freqs_hz: &[f64],
-    observables: &[crate::model::Observable],
+    observables: &[Observable],
     method: Method,
     maps: Option<&StepMaps>,
 ) -> (FrfChunk, Option<PerturbationFigures>) {
@@ -86,13 +72,35 @@ pub fn solve_chunk(
     }
 }
 
+/// Whether the solve of `sys` over `schedule` for the frequencies
+/// `freqs_hz` and `outputs` outputs by `method` runs through tabulated step
+/// maps ([`step_map::cost::tabulation_pays`] with the method's costs).
+pub fn tabulation_pays(
+    sys: &System,
+    schedule: &Schedule,
+    freqs_hz: &[f64],
+    outputs: usize,
+    method: Method,
+) -> bool {
+    let layout = method.map_layout();
+    match method {
+        Method::Exact => {
+            step_map::cost::tabulation_pays(layout, &ExactCost, sys, schedule, freqs_hz, outputs)
+        }
+        Method::Perturbation { order } => {
+            let cost = SeriesCost { order };
+            step_map::cost::tabulation_pays(layout, &cost, sys, schedule, freqs_hz, outputs)
+        }
+    }
+}
+
 /// The step maps `method` takes on this case of the frequencies
 /// `freqs_hz`, when it takes any ([`tabulation_pays`]); with `parallel`,
 /// tabulated on as many threads as the current rayon pool has.
 pub fn maps_for(
-    sys: &crate::model::System,
+    sys: &System,
     schedule: &Schedule,
-    observables: &[crate::model::Observable],
+    observables: &[Observable],
     method: Method,
     freqs_hz: &[f64],
     parallel: bool,

@@ -6,10 +6,12 @@
 
 use std::ops::Range;
 
-use super::march;
-use super::rk4::Staged;
+use super::outputs::OutputState;
+use super::rk4::{Staged, march};
 use super::schedule::{Schedule, TimeGrid};
-use crate::model::operator::{RowSink, Rows};
+use crate::lanes::{RowSink, StateRows};
+use crate::model::observable::evaluate_all;
+use crate::model::operator::Rows;
 use crate::model::{Configuration, Excitation, Observable, System};
 use crate::track::samples::{Components, ProfileBatch, phases};
 
@@ -167,10 +169,7 @@ impl<P: LaneSource> Staged for McSystem<'_, P> {
     fn accelerations<const W: usize>(
         &self,
         k: usize,
-        first: usize,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
+        x: StateRows<'_>,
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
     ) {
@@ -180,7 +179,7 @@ impl<P: LaneSource> Staged for McSystem<'_, P> {
             false => Rows::All,
         };
         self.sys
-            .accelerations_rows::<W>(cfg, u, v, s_in, exc, first, scratch, sink, rows);
+            .accelerations_rows::<W>(cfg, exc, x, scratch, sink, rows);
     }
 }
 
@@ -240,29 +239,19 @@ pub fn simulate_profiles<P: LaneSource>(
     mc.vehicle_only = false;
     let times = schedule.grid.len();
     let mut values = vec![0.0; observables.len() * times * lanes];
-    let mut a = vec![0.0; n * lanes];
-    let mut forces = vec![0.0; sys.n_wheels() * lanes];
-    let mut kernel_scratch = Vec::new();
-    let mut row = vec![0.0; lanes];
+    let mut out = OutputState::default();
+    let mut rows = vec![0.0; observables.len() * lanes];
     march(&mut mc, schedule, lanes, &mut u, &mut v, |k, m, u, v| {
         let t = schedule.grid.time(k);
         // The output stage reuses stage 0's buffers: the next substep
         // prepares them again.
         m.fill(0, t, schedule.output_side(k));
-        m.sys.accelerations(
-            &m.cfg[0],
-            u,
-            v,
-            m.excitation(0),
-            lanes,
-            &mut a,
-            Some(&mut forces),
-            &mut kernel_scratch,
-        );
-        for (o, obs) in observables.iter().enumerate() {
-            obs.evaluate(m.sys, u, v, &a, &forces, lanes, true, &mut row);
+        let x = StateRows::all(u, v, lanes);
+        let r = out.response(m.sys, &m.cfg[0], m.excitation(0), x);
+        evaluate_all(observables, m.sys, r, true, &mut rows);
+        for o in 0..observables.len() {
             let i = (o * times + k) * lanes;
-            values[i..i + lanes].copy_from_slice(&row);
+            values[i..i + lanes].copy_from_slice(&rows[o * lanes..(o + 1) * lanes]);
         }
     });
     McHistories {

@@ -17,259 +17,26 @@
 //! `max_t |o_k|` per order (over every [`TERMS_EVERY`]-th output time and
 //! the last) so the caller can say so.
 
-use nalgebra::DMatrix;
-
-use super::Method;
-use super::frf::{FrfChunk, HarmonicStages, StageSource, initial_state};
-use super::march;
-use super::rk4::Staged;
+use super::averaged::{AveragedContact, averaged_contact};
+use super::chunk::FrfChunk;
+use super::input::{HarmonicInput, HarmonicStages, StageSource, UnitStages, initial_state};
+use super::method::SERIES_LAYOUT;
+pub use super::method::TERMS_EVERY;
+use super::rk4::{Staged, march};
 use super::schedule::Schedule;
-use super::step_map::{
-    HarmonicInput, StepMaps, Tabulable, UnitStages, UnitSystem, tabulate, zeroed,
+use super::step_map::StepMaps;
+use super::step_map::cost::{MapCost, StrideCost, StrideShape};
+use super::step_map::tabulate::{Tabulable, tabulate};
+use crate::lanes::{
+    BLOCK, RowSink, StateRows, StoreRows, lane_barrier, per_block, row, scaled, zeroed,
 };
-use crate::model::operator::RowSink;
-use crate::model::operator::{BLOCK, StoreRows, lane_barrier, per_block, row, row_mut, scaled};
-use crate::model::quadrature::GAUSS_8;
-use crate::model::{Configuration, Excitation, Observable, System};
+use crate::model::{Configuration, Excitation, Observable, Response, System};
 
-/// The time averages `(C̄_c, K̄_c)` of the contact part of `C(t)`, `K(t)` over `[0, end]`.
-pub fn averaged_contact(sys: &System, end: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let n = sys.n_dofs();
-    let mut c = DMatrix::zeros(n, n);
-    let mut k = DMatrix::zeros(n, n);
-    let mut nodes = vec![0.0];
-    nodes.extend(sys.crossing_times(end));
-    nodes.push(end);
-    let shortest = sys.bridge.shortest_half_wave();
-    let max_dt = if shortest.is_finite() {
-        shortest / sys.speed
-    } else {
-        end
-    };
-    let mut cfg = sys.new_configuration();
-    for w in nodes.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let side = 0.5 * (a + b);
-        let pieces = ((b - a) / max_dt).ceil().max(1.0) as usize;
-        let h = (b - a) / pieces as f64;
-        for p in 0..pieces {
-            let mid = a + (p as f64 + 0.5) * h;
-            for (x, wt) in GAUSS_8 {
-                let t = mid + 0.5 * h * x;
-                sys.configure(t, side, &mut cfg);
-                let (cc, kc) = sys.contact_matrices(&cfg);
-                let weight = 0.5 * h * wt / end;
-                c += cc * weight;
-                k += kc * weight;
-            }
-        }
-    }
-    (c, k)
-}
-
-/// One row of a sparse operator: its DOF and `(column, c̄, k̄)` entries.
-type SparseRow = (usize, Vec<(usize, f64, f64)>);
-
-/// The averaged contact operator in sparse row form over the DOFs it
-/// touches (wheels and bridge modes).
-#[derive(Debug, Clone, PartialEq)]
-struct AveragedContact {
-    /// Coupled-system DOFs with a non-zero row or column, in order.
-    dofs: Vec<usize>,
-    /// Per touched row: its DOF and its entries `(column position in
-    /// dofs, c̄, k̄)`.
-    rows: Vec<SparseRow>,
-    /// Per coupled-system DOF, its index in `rows` (if it has a row).
-    row_of: Vec<Option<usize>>,
-}
-
-impl AveragedContact {
-    fn new(c: &DMatrix<f64>, k: &DMatrix<f64>) -> Self {
-        let n = c.nrows();
-        // Entries that vanish analytically (e.g. ∫ sin nπξ · sin mπξ over a
-        // whole span, n ≠ m) come out of the quadrature at rounding level;
-        // dropping them below 1e-13 of the largest entry of the same matrix
-        // row changes nothing but the work.
-        let row_scale: Vec<(f64, f64)> =
-            (0..n).map(|i| (c.row(i).amax(), k.row(i).amax())).collect();
-        let nonzero = |i: usize, j: usize| {
-            c[(i, j)].abs() > 1e-13 * row_scale[i].0 || k[(i, j)].abs() > 1e-13 * row_scale[i].1
-        };
-        let dofs: Vec<usize> = (0..n)
-            .filter(|&i| (0..n).any(|j| nonzero(i, j) || nonzero(j, i)))
-            .collect();
-        let rows: Vec<SparseRow> = dofs
-            .iter()
-            .filter(|&&i| dofs.iter().any(|&j| nonzero(i, j)))
-            .map(|&i| {
-                let entries = dofs
-                    .iter()
-                    .enumerate()
-                    .filter(|&(_, &j)| nonzero(i, j))
-                    .map(|(p, &j)| {
-                        let keep =
-                            |x: f64, scale: f64| if x.abs() > 1e-13 * scale { x } else { 0.0 };
-                        (
-                            p,
-                            keep(c[(i, j)], row_scale[i].0),
-                            keep(k[(i, j)], row_scale[i].1),
-                        )
-                    })
-                    .collect();
-                (i, entries)
-            })
-            .collect();
-        let mut row_of = vec![None; n];
-        for (r, (i, _)) in rows.iter().enumerate() {
-            row_of[*i] = Some(r);
-        }
-        AveragedContact { dofs, rows, row_of }
-    }
-
-    /// Rows (of one block) of scratch [`Self::differences_block`] and
-    /// [`Self::products_block`] fill.
-    fn scratch_rows(&self) -> usize {
-        2 * self.dofs.len() + self.rows.len()
-    }
-
-    /// `u_prev − u`, `v_prev − v` of the touched DOFs on one block into rows
-    /// `p` (position in `dofs`) and `dofs.len() + p` of `diff` (stride `W`),
-    /// with `prev = None` meaning zero. Order k's right-hand side
-    /// `(C̄ − C(t))ẏ_{k−1} + …` and its own `−C̄_c ẏ_k − K̄_c y_k` are one
-    /// sparse product of these (the operator is linear, so the two
-    /// applications merge), and each difference is formed once, not once
-    /// per entry that reads it.
-    #[inline(always)]
-    fn differences_block<const W: usize>(
-        &self,
-        prev: Option<(&[f64], &[f64])>,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
-        diff: &mut [f64],
-    ) {
-        let nd = self.dofs.len();
-        let rows = diff.as_chunks_mut::<W>().0;
-        for (p, &d) in self.dofs.iter().enumerate() {
-            lane_barrier();
-            let (ud, vd) = (*row::<W>(u, d, s_in), *row::<W>(v, d, s_in));
-            let (mut du, mut dv) = ([0.0; W], [0.0; W]);
-            match prev {
-                Some((up, vp)) => {
-                    let (upd, vpd) = (*row::<W>(up, d, s_in), *row::<W>(vp, d, s_in));
-                    for l in 0..W {
-                        du[l] = upd[l] - ud[l];
-                        dv[l] = vpd[l] - vd[l];
-                    }
-                }
-                None => {
-                    for l in 0..W {
-                        du[l] = -ud[l];
-                        dv[l] = -vd[l];
-                    }
-                }
-            }
-            rows[p] = du;
-            rows[nd + p] = dv;
-        }
-    }
-
-    /// Row `r` of `C̄_c Δv + K̄_c Δu` from the differences of
-    /// [`Self::differences_block`], summed in entry order from zero.
-    #[inline(always)]
-    fn product_row<const W: usize>(&self, r: usize, diff: &[f64]) -> [f64; W] {
-        let nd = self.dofs.len();
-        let diff = diff.as_chunks::<W>().0;
-        let mut acc = [0.0; W];
-        for &e in &self.rows[r].1 {
-            lane_barrier();
-            entry::<W>(e, nd, diff, &mut acc);
-        }
-        acc
-    }
-
-    /// Every row of `C̄_c Δv + K̄_c Δu` (the differences in the first
-    /// `2·dofs` rows of `scratch`) into the rows after them, row `r` at
-    /// `2·dofs + r`: each summed as [`Self::product_row`] sums it, four
-    /// rows at a time. One row's sum is a chain of dependent multiply–adds;
-    /// four chains side by side keep the FMA units busy (the same
-    /// operations per row, so the same bits).
-    #[inline(always)]
-    // `j` steps through four rows' entries at once.
-    #[allow(clippy::needless_range_loop)]
-    fn products_block<const W: usize>(&self, scratch: &mut [f64]) {
-        const G: usize = 4;
-        let nd = self.dofs.len();
-        let (diff, prod) = scratch.split_at_mut(2 * nd * W);
-        let rows_of_diff = diff.as_chunks::<W>().0;
-        let groups = self.rows.len() / G;
-        for g in 0..groups {
-            let rows: [&[(usize, f64, f64)]; G] =
-                std::array::from_fn(|q| &self.rows[g * G + q].1[..]);
-            let common = rows.iter().map(|r| r.len()).min().unwrap_or(0);
-            let mut acc = [[0.0; W]; G];
-            for j in 0..common {
-                lane_barrier();
-                for q in 0..G {
-                    entry::<W>(rows[q][j], nd, rows_of_diff, &mut acc[q]);
-                }
-            }
-            for q in 0..G {
-                for &e in &rows[q][common..] {
-                    lane_barrier();
-                    entry::<W>(e, nd, rows_of_diff, &mut acc[q]);
-                }
-                *row_mut::<W>(prod, g * G + q, W) = acc[q];
-            }
-        }
-        for r in groups * G..self.rows.len() {
-            *row_mut::<W>(prod, r, W) = self.product_row::<W>(r, diff);
-        }
-    }
-
-    /// Row `r` of the product [`Self::products_block`] left in `scratch`.
-    #[inline(always)]
-    fn product<const W: usize>(&self, r: usize, scratch: &[f64]) -> [f64; W] {
-        *row::<W>(scratch, 2 * self.dofs.len() + r, W)
-    }
-}
-
-/// `acc += c̄ Δv + k̄ Δu` for one entry `(p, c̄, k̄)` of a row of the
-/// averaged contact operator (`Δu`, `Δv` at rows `p`, `nd + p` of `diff`,
-/// rows of `W` lanes).
-#[inline(always)]
-fn entry<const W: usize>(
-    (p, c, k): (usize, f64, f64),
-    nd: usize,
-    diff: &[[f64; W]],
-    acc: &mut [f64; W],
-) {
-    let (du, dv) = (diff[p], diff[nd + p]);
-    for l in 0..W {
-        acc[l] = c.mul_add(dv[l], k.mul_add(du[l], acc[l]));
-    }
-}
-
-/// Output steps between the output times whose order terms the
-/// convergence figures take their maxima over (with the last output
-/// time). Between them only each output's sum is made, which the tabulated
-/// maps read from each state once instead of once per order
-/// (`step_map::keeps_terms`): order 2's stepping does 1130 instead of 2640
-/// multiply–adds per lane at three output times of four on the paper case
-/// (BENCHMARKS.md, session 16). There every 4 output steps give band
-/// ratios within 0.43 % of those over every output time (every 12: 6.8 %,
-/// every 2: 0.08 %), and the same diverging flags.
-pub const TERMS_EVERY: usize = 4;
-
-/// Whether the figures read the terms at output time `n` (and at the last,
-/// [`has_terms`]): what the tabulated maps keep every term at.
-pub(crate) fn figures_read(n: usize) -> bool {
-    n.is_multiple_of(TERMS_EVERY)
-}
-
-/// Whether output time `n` of `times` carries every order's term.
+/// Whether output time `n` of `times` carries every order's term: the
+/// output times the convergence figures read (those the maps keep every
+/// term at, and the last).
 fn has_terms(n: usize, times: usize) -> bool {
-    figures_read(n) || n + 1 == times
+    SERIES_LAYOUT.keeps_terms(n) || n + 1 == times
 }
 
 /// How fast the series converges: `max_t |o_k(ω_j, t)|` of every output,
@@ -317,9 +84,9 @@ struct Series<'a, I> {
 }
 
 impl<I> Series<'_, I> {
-    /// Accelerations of every order on one block, for configuration `cfg`
-    /// and track input `exc` (rows of `u`, `v` with stride `s_in`), handed
-    /// to `sink` row by row (order `k`'s DOF `d` is row `k·n + d`).
+    /// Accelerations of every order on the block `x`, for configuration
+    /// `cfg` and track input `exc`, handed to `sink` row by row (order
+    /// `k`'s DOF `d` is row `k·n + d`).
     ///
     /// Per order, as in [`System::accelerations_rows`]: the element forces
     /// of `y_k`, the contact forces of `y_{k−1}` (for order 0 the track
@@ -328,16 +95,12 @@ impl<I> Series<'_, I> {
     /// forces, averaged-contact product, contact or track term, `1/M`.
     /// Per lane that is the order of operations of a scatter over the same
     /// terms, term by term.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn rows_block<const W: usize>(
         &self,
         cfg: &Configuration,
         exc: Excitation<'_>,
-        first: usize,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
+        x: StateRows<'_>,
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
     ) {
@@ -348,16 +111,15 @@ impl<I> Series<'_, I> {
         let (ef, rest) = scratch.split_at_mut(sys.elements().len() * W);
         let (cf, diff) = rest.split_at_mut(sys.n_wheels() * W);
         for k in 0..=self.order {
-            let (uk, vk) = (&u[k * n * s_in..], &v[k * n * s_in..]);
-            let prev = (k > 0).then(|| (&u[(k - 1) * n * s_in..], &v[(k - 1) * n * s_in..]));
-            sys.elements().forces_block::<W>(uk, vk, s_in, ef);
+            let xk = x.from_row(k * n);
+            let prev = (k > 0).then(|| x.from_row((k - 1) * n));
+            sys.elements().forces_block::<W>(xk.u, xk.v, x.stride, ef);
             match prev {
-                None => sys.track_rows_block::<W>(exc, first, cf),
-                Some((up, vp)) => {
-                    sys.contact_rows_block::<W>(cfg, up, vp, s_in, Excitation::NONE, first, cf, W)
-                }
+                None => sys.track_rows_block::<W>(exc, x.first, cf),
+                Some(p) => sys.contact_rows_block::<W>(cfg, Excitation::NONE, p, cf, W),
             }
-            self.avg.differences_block::<W>(prev, uk, vk, s_in, diff);
+            self.avg
+                .differences_block::<W>(prev.map(|p| (p.u, p.v)), xk.u, xk.v, x.stride, diff);
             self.avg.products_block::<W>(diff);
             // Order 0 is driven by the track (`+T` on the wheel, `−g·T` on
             // the modes), the others by `−C_c(t) ẏ_{k−1} − …` (`−F`, `+g·F`).
@@ -382,10 +144,10 @@ impl<I> Series<'_, I> {
             for (m, mode) in sys.bridge.modes.iter().enumerate() {
                 lane_barrier();
                 let q = nv + m;
-                let (x, xd) = (*row::<W>(uk, q, s_in), *row::<W>(vk, q, s_in));
+                let (y, yd) = (xk.u_row::<W>(q), xk.v_row::<W>(q));
                 let mut t = [0.0; W];
                 for l in 0..W {
-                    t[l] -= mode.stiffness.mul_add(x[l], mode.damping * xd[l]);
+                    t[l] -= mode.stiffness.mul_add(y[l], mode.damping * yd[l]);
                 }
                 self.add_product(q, diff, &mut t);
                 for &(i, g) in cfg.loads_on(m) {
@@ -405,7 +167,7 @@ impl<I> Series<'_, I> {
     /// ([`AveragedContact::products_block`]'s rows after the differences).
     #[inline(always)]
     fn add_product<const W: usize>(&self, d: usize, diff: &[f64], t: &mut [f64; W]) {
-        if let Some(r) = self.avg.row_of[d] {
+        if let Some(r) = self.avg.row_of(d) {
             let acc = self.avg.product::<W>(r, diff);
             for l in 0..W {
                 t[l] += acc[l];
@@ -413,100 +175,25 @@ impl<I> Series<'_, I> {
         }
     }
 
-    /// Accelerations of every order for every lane at time `t` (track
-    /// input `exc`); with `forces`, also the order-k part of each dynamic
-    /// contact force `F_k = k_c δ_k + c_c δ̇_k` (the track term belongs to
-    /// order 0) at `forces[(k * wheels + i) * lanes + l]`.
-    #[allow(clippy::too_many_arguments)]
-    fn eval(
-        &self,
-        cfg: &mut Configuration,
-        t: f64,
-        side: f64,
-        exc: Excitation<'_>,
-        lanes: usize,
-        u: &[f64],
-        v: &[f64],
-        a: &mut [f64],
-        forces: &mut [f64],
-        block_scratch: &mut [f64],
-    ) {
-        let sys = self.sys;
-        sys.configure(t, side, cfg);
-        self.accelerations_into(cfg, exc, lanes, u, v, a, block_scratch);
-        let b = sys.n_dofs() * lanes;
-        let nf = sys.n_wheels() * lanes;
-        for k in 0..=self.order {
-            let exc = if k == 0 { exc } else { Excitation::NONE };
-            sys.contact_forces(
-                cfg,
-                &u[k * b..(k + 1) * b],
-                &v[k * b..(k + 1) * b],
-                exc,
-                lanes,
-                &mut forces[k * nf..(k + 1) * nf],
-            );
-        }
-    }
-
-    /// Each output's order-k term for every lane into `out[(o * (order +
-    /// 1) + k) * lanes + l]`, from the state and the accelerations and
-    /// contact forces of [`Self::eval`].
-    #[allow(clippy::too_many_arguments)]
-    fn terms(
-        &self,
-        observables: &[Observable],
-        lanes: usize,
-        u: &[f64],
-        v: &[f64],
-        a: &[f64],
-        forces: &[f64],
-        out: &mut [f64],
-    ) {
-        let b = self.sys.n_dofs() * lanes;
-        let nf = self.sys.n_wheels() * lanes;
-        let rows = out.chunks_exact_mut(lanes);
-        let pairs = observables
-            .iter()
-            .flat_map(|obs| (0..=self.order).map(move |k| (obs, k)));
-        for ((obs, k), row) in pairs.zip(rows) {
-            let blk = k * b..(k + 1) * b;
-            obs.evaluate(
-                self.sys,
-                &u[blk.clone()],
-                &v[blk.clone()],
-                &a[blk],
-                &forces[k * nf..(k + 1) * nf],
-                lanes,
-                false,
-                row,
-            );
-        }
-    }
-
     /// Accelerations of every order for every lane into `a` (stride
     /// `lanes`), compiled for AVX-512 or AVX2 with FMA when the CPU has
-    /// them ([`crate::simd::widest`]).
-    #[allow(clippy::too_many_arguments)]
+    /// them ([`crate::lanes::widest`]).
     fn accelerations_into(
         &self,
         cfg: &Configuration,
         exc: Excitation<'_>,
-        lanes: usize,
-        u: &[f64],
-        v: &[f64],
+        x: StateRows<'_>,
         a: &mut [f64],
         scratch: &mut [f64],
     ) {
-        let rows = self.block_scratch_rows();
-        crate::simd::widest(
+        let (rows, lanes) = (self.block_scratch_rows(), x.stride);
+        crate::lanes::widest(
             #[inline(always)]
             || {
                 per_block!(lanes, |first, W| {
-                    let (u, v) = (&u[first..], &v[first..]);
                     let mut store = StoreRows::new(&mut a[first..], lanes);
                     let scratch = &mut scratch[..rows * W];
-                    self.rows_block::<W>(cfg, exc, first, u, v, lanes, scratch, &mut store)
+                    self.rows_block::<W>(cfg, exc, x.block(first), scratch, &mut store)
                 })
             },
         )
@@ -533,15 +220,82 @@ impl<I: StageSource> Staged for Series<'_, I> {
     fn accelerations<const W: usize>(
         &self,
         k: usize,
-        first: usize,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
+        x: StateRows<'_>,
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
     ) {
         let (cfg, exc) = self.stages.stage(k);
-        self.rows_block::<W>(cfg, exc, first, u, v, s_in, scratch, sink);
+        self.rows_block::<W>(cfg, exc, x, scratch, sink);
+    }
+}
+
+/// The series' outputs and their work space at an output time: the
+/// configuration, every order's accelerations and contact forces, and the
+/// kernel's scratch rows.
+struct SeriesOutputs<'a> {
+    observables: &'a [Observable],
+    cfg: Configuration,
+    a: Vec<f64>,
+    forces: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl<'a> SeriesOutputs<'a> {
+    fn new<I>(series: &Series<'_, I>, observables: &'a [Observable]) -> Self {
+        SeriesOutputs {
+            observables,
+            cfg: series.sys.new_configuration(),
+            a: Vec::new(),
+            forces: Vec::new(),
+            scratch: vec![0.0; series.block_scratch_rows() * BLOCK],
+        }
+    }
+
+    /// Each output's order-k term for every lane of `x` ([`StateRows::all`]
+    /// over every order's rows) at time `t` (configured at `side`, track
+    /// input `exc`) into `out[(o * (order + 1) + k) * lanes + l]`: from the
+    /// accelerations of every order and the order-k part of each dynamic
+    /// contact force `F_k = k_c δ_k + c_c δ̇_k` (the track term belongs to
+    /// order 0).
+    fn terms<I>(
+        &mut self,
+        series: &Series<'_, I>,
+        t: f64,
+        side: f64,
+        exc: Excitation<'_>,
+        x: StateRows<'_>,
+        out: &mut [f64],
+    ) {
+        let sys = series.sys;
+        let (orders, lanes) = (series.order + 1, x.stride);
+        let b = sys.n_dofs() * lanes;
+        let nf = sys.n_wheels() * lanes;
+        sys.configure(t, side, &mut self.cfg);
+        let a = zeroed(&mut self.a, orders * b);
+        let forces = zeroed(&mut self.forces, orders * nf);
+        series.accelerations_into(&self.cfg, exc, x, a, &mut self.scratch);
+        for k in 0..orders {
+            let exc = if k == 0 { exc } else { Excitation::NONE };
+            let xk = StateRows::all(&x.u[k * b..(k + 1) * b], &x.v[k * b..(k + 1) * b], lanes);
+            let fk = &mut forces[k * nf..(k + 1) * nf];
+            sys.contact_forces(&self.cfg, exc, xk, fk);
+        }
+        let rows = out.chunks_exact_mut(lanes);
+        let pairs = self
+            .observables
+            .iter()
+            .flat_map(|obs| (0..orders).map(move |k| (obs, k)));
+        for ((obs, k), row) in pairs.zip(rows) {
+            let blk = k * b..(k + 1) * b;
+            let r = Response {
+                u: &x.u[blk.clone()],
+                v: &x.v[blk.clone()],
+                a: &a[blk],
+                forces: &forces[k * nf..(k + 1) * nf],
+                lanes,
+            };
+            obs.evaluate(sys, r, false, row);
+        }
     }
 }
 
@@ -555,11 +309,8 @@ pub fn solve_perturbation(
     observables: &[Observable],
     order: usize,
 ) -> (FrfChunk, PerturbationFigures) {
-    let l = freqs_hz.len();
-    let lanes = 2 * l;
-    let n = sys.n_dofs();
-    let b = n * lanes;
-    let nf = sys.n_wheels() * lanes;
+    let lanes = 2 * freqs_hz.len();
+    let b = sys.n_dofs() * lanes;
     let (cbar, kbar) = averaged_contact(sys, schedule.grid.end());
     let mut series = Series {
         sys,
@@ -568,8 +319,7 @@ pub fn solve_perturbation(
         stages: HarmonicStages::new(sys, freqs_hz),
         block_basis: false,
     };
-    let mut cfg = sys.new_configuration();
-    let mut block_scratch = vec![0.0; series.scratch_rows() * BLOCK];
+    let mut outputs = SeriesOutputs::new(&series, observables);
     let mut u = vec![0.0; (order + 1) * b];
     let mut v = vec![0.0; (order + 1) * b];
     let (u0, v0) = initial_state(sys, freqs_hz);
@@ -578,8 +328,6 @@ pub fn solve_perturbation(
 
     let mut out = FrfChunk::zeros(freqs_hz, schedule.grid.len(), observables.len());
     let mut figures = PerturbationFigures::zeros(order, observables.len(), freqs_hz);
-    let mut a = vec![0.0; (order + 1) * b];
-    let mut forces = vec![0.0; (order + 1) * nf];
     let mut rows = vec![0.0; observables.len() * (order + 1) * lanes];
     let mut total = vec![0.0; lanes];
     march(
@@ -593,19 +341,8 @@ pub fn solve_perturbation(
             s.stages.harmonic.fill(t);
             let exc = s.stages.harmonic.excitation();
             let side = schedule.output_side(step);
-            s.eval(
-                &mut cfg,
-                t,
-                side,
-                exc,
-                lanes,
-                u,
-                v,
-                &mut a,
-                &mut forces,
-                &mut block_scratch,
-            );
-            s.terms(observables, lanes, u, v, &a, &forces, &mut rows);
+            let x = StateRows::all(u, v, lanes);
+            outputs.terms(s, t, side, exc, x, &mut rows);
             let figures = has_terms(step, schedule.grid.len()).then_some(&mut figures);
             record(&rows, step, &mut total, &mut out, figures);
         },
@@ -615,7 +352,7 @@ pub fn solve_perturbation(
 }
 
 /// Sums each output's order terms (`rows`, the layout of
-/// [`Series::terms`]) into `out` at output time `n` and, with `figures`,
+/// [`SeriesOutputs::terms`]) into `out` at output time `n` and, with `figures`,
 /// keeps each term's largest `|o_k|²` there (the root is taken by
 /// [`PerturbationFigures::finish`]). Rows of one sum per output (the maps'
 /// output times between [`TERMS_EVERY`]) are a sum of one term. Inlined
@@ -666,56 +403,53 @@ fn record(
     }
 }
 
-/// The perturbation series, its order terms the outputs: what
-/// [`perturbation_maps`] tabulates.
-impl<'a> Tabulable for UnitSystem<'a, Series<'a, UnitStages>> {
+/// The perturbation series on unit inputs, its order terms the outputs:
+/// what [`perturbation_maps`] tabulates.
+struct SeriesUnits<'a> {
+    series: Series<'a, UnitStages>,
+    outputs: SeriesOutputs<'a>,
+}
+
+impl<'a> Tabulable for SeriesUnits<'a> {
     type System = Series<'a, UnitStages>;
 
     fn staged(&mut self) -> &mut Self::System {
-        &mut self.system
+        &mut self.series
     }
 
     fn dofs(&self) -> usize {
-        (self.system.order + 1) * self.system.sys.n_dofs()
+        (self.series.order + 1) * self.series.sys.n_dofs()
     }
 
     /// Every order `k ≥ 1` obeys order 0's homogeneous equations driven by
     /// order `k − 1` alone (order 0 by the track): block Toeplitz, as
     /// [`Tabulable::blocks`] needs.
     fn blocks(&self) -> usize {
-        self.system.order + 1
+        self.series.order + 1
     }
 
     /// Every order's homogeneous equations are the averaged system's.
     fn invariant_blocks(&self) -> bool {
-        self.system.block_basis
+        self.series.block_basis
     }
 
     fn units(&mut self) -> &mut UnitStages {
-        &mut self.system.stages
+        &mut self.series.stages
     }
 
     fn output_rows(&self) -> usize {
-        self.observables.len() * (self.system.order + 1)
+        self.outputs.observables.len() * (self.series.order + 1)
     }
 
     fn outputs(
         &mut self,
         t: f64,
         side: f64,
-        u: &[f64],
-        v: &[f64],
         exc: Excitation<'_>,
-        lanes: usize,
+        x: StateRows<'_>,
         out: &mut [f64],
     ) {
-        let s = &self.system;
-        let orders = s.order + 1;
-        let a = zeroed(&mut self.a, orders * s.sys.n_dofs() * lanes);
-        let forces = zeroed(&mut self.forces, orders * s.sys.n_wheels() * lanes);
-        let scratch = &mut self.scratch[..];
-        s.eval(&mut self.cfg, t, side, exc, lanes, u, v, a, forces, scratch);
-        s.terms(self.observables, lanes, u, v, a, forces, out);
+        self.outputs.terms(&self.series, t, side, exc, x, out);
     }
 }
 
@@ -754,11 +488,10 @@ fn series_maps(
             stages: UnitStages::new(sys, schedule.grid.step),
             block_basis,
         };
-        let scratch = vec![0.0; series.scratch_rows() * BLOCK];
-        UnitSystem::new(sys, series, observables, scratch)
+        let outputs = SeriesOutputs::new(&series, observables);
+        SeriesUnits { series, outputs }
     };
-    let method = Method::Perturbation { order };
-    tabulate(sys, schedule, make, method, max_hz, parallel)
+    tabulate(sys, schedule, make, SERIES_LAYOUT, max_hz, parallel)
 }
 
 /// [`solve_perturbation`] through the maps of [`perturbation_maps`] (the
@@ -792,11 +525,44 @@ pub fn solve_perturbation_with(
     (out, figures)
 }
 
+/// What a stride of the perturbation series' maps of order `order`
+/// costs. The series of order `K` couples every state through `C̄, K̄`: its
+/// maps are block lower-triangular over the `K + 1` orders, about
+/// `(2n)²(K+1)(K+2)/2` multiply–adds per lane plus the inputs and the
+/// inner output rows (every order's where the layout keeps them, else
+/// their sums), against about `20·n` per order and RK4 stage for the lane
+/// kernel. The order-to-same-order blocks are shared by the strides, so
+/// they are stored once. Its tabulation runs block 0's `2n` unit states
+/// (the orders' blocks are shifted copies of order 0's) and a piece's unit
+/// inputs.
+pub(crate) struct SeriesCost {
+    pub order: usize,
+}
+
+impl MapCost for SeriesCost {
+    fn stride_cost(&self, sys: &System, s: &StrideShape<'_>) -> StrideCost {
+        let n = sys.n_dofs();
+        let (m, k) = (2.0 * n as f64, (self.order + 1) as f64);
+        let kept = (s.intervals.start + 1..s.intervals.end)
+            .filter(|&n| SERIES_LAYOUT.keeps_terms(n))
+            .count() as f64;
+        let rows = kept * k + (s.inner - kept);
+        let inner_rows = rows * s.outputs * (k * m + s.inner_inputs);
+        StrideCost {
+            dense: m * m * k * (k + 1.0) / 2.0 + k * m * s.inputs + inner_rows,
+            stored: m * m * k * (k - 1.0) / 2.0 + k * m * s.inputs + inner_rows,
+            sparse: s.stages * k * 20.0 * n as f64,
+            tab_lanes: m + s.piece_inputs,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::testing::paper_system;
     use crate::model::{Observable, Quantity};
+    use crate::solve::method::Method;
     use crate::solve::schedule::TimeGrid;
 
     /// Over the first crossings, the tabulated maps give the lane solve's
@@ -827,7 +593,7 @@ mod tests {
         // crossings inside strides, and a short last stride.
         let grid = TimeGrid::new(0.52, 0.001);
         let sch = Schedule::new(grid, 2, &sys.crossing_times(grid.end()));
-        let stride = crate::solve::step_map::stride_of(Method::Perturbation { order });
+        let stride = Method::Perturbation { order }.map_layout().stride;
         assert_ne!(grid.steps % stride, 0, "a short last stride");
         assert!(
             (0..grid.steps).any(|n| n % stride != 0 && sch.intervals[n].len() > 2),
@@ -908,39 +674,5 @@ mod tests {
             all_larger > 0,
             "every output time's maxima are the sampled ones"
         );
-    }
-
-    /// Four rows at a time give each row's sum with exactly
-    /// [`AveragedContact::product_row`]'s bits: on the paper case's averaged
-    /// contact (rows of unequal lengths, a partial last group) and at both
-    /// block widths.
-    #[test]
-    fn interleaved_products_are_the_rows_sums() {
-        let sys = paper_system();
-        let (cbar, kbar) = averaged_contact(&sys, 2.0);
-        let avg = AveragedContact::new(&cbar, &kbar);
-        let lens: Vec<usize> = avg.rows.iter().map(|r| r.1.len()).collect();
-        assert!(
-            !lens.len().is_multiple_of(4),
-            "a partial last group: {lens:?}"
-        );
-        assert!(lens.iter().any(|&l| l != lens[0]), "rows of unequal length");
-        fn check<const W: usize>(avg: &AveragedContact) {
-            let nd = avg.dofs.len();
-            let mut scratch = vec![0.0; avg.scratch_rows() * W];
-            for (i, x) in scratch[..2 * nd * W].iter_mut().enumerate() {
-                *x = ((i * 7919) % 1013) as f64 / 97.0 - 5.0;
-            }
-            avg.products_block::<W>(&mut scratch);
-            for r in 0..avg.rows.len() {
-                let want = avg.product_row::<W>(r, &scratch[..2 * nd * W]);
-                let got = avg.product::<W>(r, &scratch);
-                for l in 0..W {
-                    assert_eq!(got[l].to_bits(), want[l].to_bits(), "row {r} lane {l}");
-                }
-            }
-        }
-        check::<BLOCK>(&avg);
-        check::<1>(&avg);
     }
 }

@@ -5,9 +5,8 @@
 //! ([`super::schedule`]) it is fourth-order accurate. Its stability limit
 //! (`|λ|h ≲ 2.8`) is far above the accuracy limit the step rule uses.
 
-use super::schedule::Substep;
-use crate::model::operator::{BLOCK, RowSink, per_block, row, row_mut};
-use crate::simd::Lines;
+use super::schedule::{Schedule, Substep};
+use crate::lanes::{BLOCK, Lines, RowSink, StateRows, per_block, row, row_mut};
 
 /// A second-order system `ü = a(t, u, u̇)` over many lanes, evaluated in
 /// stages: per substep the integrator first readies the three stage times
@@ -24,24 +23,40 @@ pub trait Staged {
         0
     }
 
-    /// Accelerations of the `W` lanes from lane `first` at prepared stage
-    /// `k`: rows of `u`, `v` with stride `s_in` (the slices start at the
-    /// block's first lane); row `d` of the result goes to `sink.put(d, a_d)`,
-    /// once for every DOF (so the integrator can fold it into its stage
-    /// update at once). `scratch` has [`Self::scratch_rows`] rows of stride
-    /// `W`. Implementations should be `#[inline(always)]` so that they are
-    /// compiled into the integrator's vectorised code.
-    #[allow(clippy::too_many_arguments)]
+    /// Accelerations of the block of `W` lanes `x` at prepared stage `k`
+    /// (its rows of the stage's `u`, `v`); row `d` of the result goes to
+    /// `sink.put(d, a_d)`, once for every DOF (so the integrator can fold it
+    /// into its stage update at once). `scratch` has [`Self::scratch_rows`]
+    /// rows of stride `W`. Implementations should be `#[inline(always)]` so
+    /// that they are compiled into the integrator's vectorised code.
     fn accelerations<const W: usize>(
         &self,
         k: usize,
-        first: usize,
-        u: &[f64],
-        v: &[f64],
-        s_in: usize,
+        x: StateRows<'_>,
         scratch: &mut [f64],
         sink: &mut impl RowSink<W>,
     );
+}
+
+/// Integrates `sys` (`lanes` lanes) over `schedule` from `(u, v)`, calling
+/// `observe(n, sys, u, v)` at every output time `t_n` (including `t_0`,
+/// before the first step).
+pub(crate) fn march<S: Staged>(
+    sys: &mut S,
+    schedule: &Schedule,
+    lanes: usize,
+    u: &mut [f64],
+    v: &mut [f64],
+    mut observe: impl FnMut(usize, &mut S, &[f64], &[f64]),
+) {
+    let mut rk = Rk4::new(u.len() / lanes.max(1), sys.scratch_rows());
+    observe(0, sys, u, v);
+    for (n, interval) in schedule.intervals.iter().enumerate() {
+        for &s in interval {
+            rk.step(sys, s, lanes, u, v);
+        }
+        observe(n + 1, sys, u, v);
+    }
 }
 
 /// One block's stage buffers (sized once for the widest block, reused).
@@ -124,9 +139,9 @@ impl Rk4 {
     }
 
     /// [`Self::advance_blocks`] compiled for the widest instruction set the
-    /// CPU has ([`crate::simd::widest`]; the same bits on every path).
+    /// CPU has ([`crate::lanes::widest`]; the same bits on every path).
     fn advance<S: Staged>(&mut self, sys: &S, h: f64, x: Lanes<'_>) {
-        crate::simd::widest(
+        crate::lanes::widest(
             #[inline(always)]
             || self.advance_blocks(sys, h, x),
         )
@@ -191,7 +206,13 @@ impl Rk4 {
             yd: vt,
             half,
         };
-        sys.accelerations::<W>(0, first, u, v, lanes, scratch, &mut start);
+        let x = StateRows {
+            u,
+            v,
+            stride: lanes,
+            first,
+        };
+        sys.accelerations::<W>(0, x, scratch, &mut start);
         let (mut cur, mut next) = ((ut, vt), (ut2, vt2));
         for step in [half, h] {
             let mut mid = Middle {
@@ -205,7 +226,13 @@ impl Rk4 {
                 yd: next.1,
                 step,
             };
-            sys.accelerations::<W>(1, first, cur.0, cur.1, W, scratch, &mut mid);
+            let x = StateRows {
+                u: cur.0,
+                v: cur.1,
+                stride: W,
+                first,
+            };
+            sys.accelerations::<W>(1, x, scratch, &mut mid);
             std::mem::swap(&mut cur, &mut next);
         }
         let mut finish = Finish {
@@ -217,7 +244,13 @@ impl Rk4 {
             stride: lanes,
             sixth: h / 6.0,
         };
-        sys.accelerations::<W>(2, first, cur.0, cur.1, W, scratch, &mut finish);
+        let x = StateRows {
+            u: cur.0,
+            v: cur.1,
+            stride: W,
+            first,
+        };
+        sys.accelerations::<W>(2, x, scratch, &mut finish);
     }
 }
 
@@ -349,17 +382,14 @@ mod tests {
         fn accelerations<const W: usize>(
             &self,
             _k: usize,
-            first: usize,
-            u: &[f64],
-            v: &[f64],
-            _s_in: usize,
+            x: StateRows<'_>,
             _scratch: &mut [f64],
             sink: &mut impl RowSink<W>,
         ) {
             let mut a = [0.0; W];
-            for l in 0..W {
-                let om = self.omega[first + l];
-                a[l] = (-om * om).mul_add(u[l], -self.zeta * om * v[l]);
+            for (l, a) in a.iter_mut().enumerate() {
+                let om = self.omega[x.first + l];
+                *a = (-om * om).mul_add(x.u[l], -self.zeta * om * x.v[l]);
             }
             sink.put(0, &a);
         }

@@ -129,6 +129,28 @@ impl Schedule {
     }
 }
 
+/// Stage times closer than this many output steps are one input.
+pub(crate) const TIME_TOL: f64 = 1e-9;
+
+/// Where `t` is among the stage times `times` (within `tol`).
+pub(crate) fn stage_index(times: &[f64], t: f64, tol: f64) -> Option<usize> {
+    times.iter().position(|&s| (s - t).abs() <= tol)
+}
+
+/// The distinct stage times of a run of substeps (an interval or a
+/// stride), in order.
+pub(crate) fn stage_times(interval: &[Substep], tol: f64) -> Vec<f64> {
+    let mut ts: Vec<f64> = Vec::with_capacity(2 * interval.len() + 1);
+    for s in interval {
+        for t in [s.t, s.t + 0.5 * s.h, s.t + s.h] {
+            if ts.last().is_none_or(|&l| (l - t).abs() > tol) {
+                ts.push(t);
+            }
+        }
+    }
+    ts
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -121,7 +121,7 @@ pub struct RateShares {
 
 /// The rate-moment shares of `chunk`, with `psd_per_hz[j]` and the global
 /// trapezoid `weights[j]` of its frequencies. Compiled for AVX-512 or AVX2
-/// when the CPU has them ([`crate::simd::widest`]; no `mul_add` here, and
+/// when the CPU has them ([`crate::lanes::widest`]; no `mul_add` here, and
 /// the compiler fuses nothing by itself, so the same bits on every build).
 pub fn rate_shares(
     chunk: &FrfChunk,
@@ -129,7 +129,7 @@ pub fn rate_shares(
     weights: &[f64],
     stencils: &Stencils,
 ) -> RateShares {
-    crate::simd::widest(
+    crate::lanes::widest(
         #[inline(always)]
         || rate_shares_generic(chunk, psd_per_hz, weights, stencils),
     )

@@ -7,7 +7,11 @@
 //! spectra share FRF results exactly when their [`TrackSpectrum::shape_key`]s
 //! are equal. All are one-sided in `Ω` (rad/m), m²/(rad/m) (physics contract).
 
-use super::{FraSpectrum, GermanSpectrum, Iso8608Spectrum, SncfSpectrum, TableSpectrum};
+use super::fra::FraSpectrum;
+use super::german::GermanSpectrum;
+use super::iso8608::Iso8608Spectrum;
+use super::sncf::SncfSpectrum;
+use super::table::TableSpectrum;
 use serde_json::{Value, json};
 use std::f64::consts::PI;
 

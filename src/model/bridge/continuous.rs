@@ -20,7 +20,7 @@ use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
 use super::super::quadrature::integrate;
-use super::{Mode, Span};
+use super::span::{Mode, Span};
 
 /// One mode: frequency, coefficients per span, mass and damping ratio.
 #[derive(Debug, Clone, PartialEq)]

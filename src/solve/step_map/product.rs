@@ -12,7 +12,7 @@ use nalgebra::DMatrix;
 pub fn product(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     assert_eq!(a.ncols(), b.nrows(), "inner dimensions of a product");
     let mut c = DMatrix::zeros(a.nrows(), b.ncols());
-    crate::simd::widest(
+    crate::lanes::widest(
         #[inline(always)]
         || columns(a, b, &mut c),
     );

@@ -123,7 +123,7 @@ impl Folding {
     /// and sums (the same bits on every CPU); a stage no wheel's input
     /// reaches adds nothing, and is skipped.
     pub fn apply(&self, m: &[f64], rows: usize, states: usize, out: &mut Vec<f64>) {
-        crate::simd::widest(
+        crate::lanes::widest(
             #[inline(always)]
             || self.apply_rows(m, rows, states, out),
         )
@@ -134,7 +134,7 @@ impl Folding {
         let (inputs, wheels) = (self.inputs, self.wheels);
         let n = self.spread.len() / inputs;
         let (from, to) = (states + n * wheels, states + inputs);
-        let out = super::step_map::zeroed(out, rows * to);
+        let out = crate::lanes::zeroed(out, rows * to);
         let full = inputs / VECTOR * VECTOR;
         let mut pattern = vec![0.0; self.period];
         for (src, dst) in m
