@@ -1,5 +1,7 @@
-//! The study-file format: serde + JSON-Schema types for exactly the YAML in
-//! `docs/design/study-format.md`.
+//! The study-file format: serde + JSON-Schema types for exactly the keys a
+//! study file may hold. These types are the format's definition: the
+//! committed `schemas/study.schema.json` is generated from them
+//! (`vbi-study schema`), and `studies/` holds worked examples.
 //!
 //! Every struct denies unknown keys, so a typo is an error and not a silently
 //! ignored setting. Doc comments on fields become the descriptions in

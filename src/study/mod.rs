@@ -6,8 +6,9 @@
 //! path ──load()──► LoadedStudy (typed, validated, hashed) ──expand()──► Vec<Case>
 //! ```
 //!
-//! * [`format`](mod@format) — the serde + JSON-Schema types, exactly the keys of the contract
-//!   (`docs/design/study-format.md`).
+//! * [`format`](mod@format) — the serde + JSON-Schema types, exactly the keys
+//!   of a study file (the committed `schemas/study.schema.json` is generated
+//!   from them; the README explains each block).
 //! * [`load()`] — size limit, YAML parsing with budgets, physics validation; every
 //!   error names file, key path, line and column ([`StudyError`]).
 //! * [`validate`] — the physics rules, all collected at once.
