@@ -5,7 +5,8 @@
 
 use std::sync::Arc;
 
-use super::{NamedOutput, bridge, outputs, system};
+use super::outputs::{NamedOutput, outputs};
+use super::system::{bridge, system};
 use crate::model::{self, System, hslm::HslmTrain};
 use crate::solve::{Schedule, TimeGrid, step_rule};
 use crate::study::{self, StudyDoc};
