@@ -997,7 +997,7 @@ mod tests {
 
     #[test]
     fn epsd_every_defaults_follow_the_contract() {
-        let mut doc = crate::study::load::tests_support::tiny_doc();
+        let mut doc = crate::study::tests_support::tiny_doc();
         doc.epsd = None;
         doc.time.step = 0.001;
         assert_eq!(doc.epsd_every(), 0.01);

@@ -58,6 +58,13 @@ impl KeyPath {
     }
 }
 
+/// The path of a key written as a literal in the code (`path("track.file")`).
+/// A malformed literal is a bug, not user input, so it falls back to the
+/// root rather than panic.
+pub fn path(text: &str) -> KeyPath {
+    KeyPath::parse(text).unwrap_or_default()
+}
+
 /// Parses one dot-separated piece: `name`, `name[0][1]` or `0`.
 fn parse_piece(piece: &str, segs: &mut Vec<Seg>) -> Result<(), String> {
     let (name, mut rest) = match piece.find('[') {

@@ -2,32 +2,27 @@
 //!
 //! Order matters for safety: the size is checked before the file is read,
 //! the parser runs with explicit budgets (aliases, depth, nodes) so a hostile
-//! file is refused quickly, and physics validation runs only on a document
-//! that matched the format.
+//! file is refused quickly, and validation runs only on a document that
+//! matched the format. The files a study names (modes file, profile, PSD
+//! table) are read here too, for the base document and for each sweep case.
 
 use std::fs::File;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use serde_saphyr::{DuplicateKeyPolicy, Error as YamlError, NonFiniteFloatPolicy, Options};
 use sha2::{Digest, Sha256};
 
+use super::diagnose::{self, Override};
 use super::error::{Problem, StudyError};
-use super::format::StudyDoc;
-use super::keypath::KeyPath;
-use super::locate::{LocationIndex, Pos};
-use super::schema;
-use super::validate::{self, Finding};
-
-/// Largest study file accepted, bytes. Real studies are a few kB.
-pub const MAX_STUDY_BYTES: u64 = 1 << 20;
-
-/// Deepest YAML nesting accepted (a study needs about 5 levels).
-const MAX_DEPTH: usize = 24;
-
-/// Total events replayed from aliases; a study needs few or none, and this
-/// stops a "billion laughs" file after a few milliseconds.
-const MAX_ALIAS_REPLAY: usize = 10_000;
+use super::format::{ResolvedFile, Spectrum, StudyDoc};
+use super::keypath::path as key;
+use super::locate::LocationIndex;
+use super::number::format_number;
+use super::parse::parse;
+use super::psd_table::PsdTable;
+use super::validate::{self, Finding, Report};
+use super::yaml::MAX_STUDY_BYTES;
+use super::{modes_file, profile_file};
 
 /// A study file that parsed and passed validation.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,22 +56,10 @@ pub fn load_bytes(path: &Path, bytes: Vec<u8>) -> Result<LoadedStudy, StudyError
     let sha256 = hex::encode(Sha256::digest(&bytes));
     let source = decode(path, bytes)?;
     let mut doc = parse(path, &source)?;
-    let attached = attach_modes_file(path, &mut doc);
-    let profile = attach_profile(path, &mut doc);
-    let mut report = validate::check(&doc);
-    if let Err(f) = profile {
-        report.problems.insert(0, f);
-    }
-    if let Err(f) = attached {
-        report.problems.insert(0, f);
-    }
+    let report = attach_and_check(path, &mut doc);
     if !report.problems.is_empty() {
         let index = LocationIndex::build(&source);
-        return Err(StudyError::Invalid {
-            path: path.to_owned(),
-            case: None,
-            problems: locate_findings(&report.problems, &index, &[]),
-        });
+        return Err(diagnose::invalid(path, None, &report.problems, &index, &[]));
     }
     attach_table(path, &mut doc, &source, &[])?;
     Ok(LoadedStudy {
@@ -86,6 +69,19 @@ pub fn load_bytes(path: &Path, bytes: Vec<u8>) -> Result<LoadedStudy, StudyError
         warnings: report.warnings,
         source,
     })
+}
+
+/// Reads the modes file and the profile `doc` names (relative to the study
+/// file at `path`), then validates it. A file that cannot be read comes
+/// first among the findings.
+pub(super) fn attach_and_check(path: &Path, doc: &mut StudyDoc) -> Report {
+    let modes = attach_modes_file(path, doc);
+    let profile = attach_profile(path, doc);
+    let mut report = validate::check(doc);
+    for f in [profile, modes].into_iter().filter_map(Result::err) {
+        report.problems.insert(0, f);
+    }
+    report
 }
 
 /// Largest tabulated-PSD file accepted, bytes.
@@ -101,10 +97,8 @@ pub(super) fn attach_table(
     study_path: &Path,
     doc: &mut StudyDoc,
     source: &str,
-    overrides: &[(KeyPath, Option<Pos>)],
+    overrides: &[Override],
 ) -> Result<(), StudyError> {
-    use super::format::Spectrum;
-    use super::psd_table::PsdTable;
     let Some(track) = doc.track.as_mut() else {
         return Ok(());
     };
@@ -114,16 +108,12 @@ pub(super) fn attach_table(
     };
     let file = &file;
     let invalid_key = |message: String| {
-        let key = KeyPath::parse("track.file").unwrap_or_default();
-        StudyError::Invalid {
-            path: study_path.to_owned(),
-            case: None,
-            problems: locate_findings(
-                &[Finding { key, message }],
-                &LocationIndex::build(source),
-                overrides,
-            ),
-        }
+        let finding = Finding {
+            key: key("track.file"),
+            message,
+        };
+        let index = LocationIndex::build(source);
+        diagnose::invalid(study_path, None, &[finding], &index, overrides)
     };
     let csv = study_path
         .parent()
@@ -174,9 +164,9 @@ pub(super) fn attach_table(
             "the PSD table {} covers Ω = {first}..{last} rad/m, but the study's band \
              {}..{} Hz at {} m/s needs Ω = {lo:.6}..{hi:.6} rad/m; extend the table or narrow the band",
             csv.display(),
-            super::format_number(doc.frequency().min_hz),
-            super::format_number(doc.frequency().max_hz),
-            super::format_number(doc.speed),
+            format_number(doc.frequency().min_hz),
+            format_number(doc.frequency().max_hz),
+            format_number(doc.speed),
         )));
     }
     if let Some(track) = doc.track.as_mut() {
@@ -239,234 +229,20 @@ fn decode(path: &Path, bytes: Vec<u8>) -> Result<String, StudyError> {
     })
 }
 
-/// Parser options with explicit limits. The location index re-reads the
-/// text more permissively (duplicates and non-finite numbers pass) so it can
-/// locate exactly those errors; its depth allows for one `Spanned` level per node.
-pub(super) fn parser_options(for_index: bool) -> Options {
-    serde_saphyr::options! {
-        budget: serde_saphyr::budget! {
-            max_depth: if for_index { 2 * MAX_DEPTH + 2 } else { MAX_DEPTH },
-            max_documents: 1,
-            max_aliases: 1_000,
-            max_anchors: 1_000,
-            max_nodes: 200_000,
-            max_events: 500_000,
-            max_total_scalar_bytes: MAX_STUDY_BYTES as usize,
-        },
-        alias_limits: serde_saphyr::alias_limits! {
-            max_total_replayed_events: MAX_ALIAS_REPLAY,
-            max_replay_stack_depth: 16,
-        },
-        duplicate_keys: if for_index { DuplicateKeyPolicy::PassThrough } else { DuplicateKeyPolicy::Error },
-        non_finite_float_policy: if for_index { NonFiniteFloatPolicy::PassThrough } else { NonFiniteFloatPolicy::Reject },
-    }
-}
-
-/// Parses the text into the typed document.
-pub(super) fn parse(path: &Path, text: &str) -> Result<StudyDoc, StudyError> {
-    serde_saphyr::from_str_with_options::<StudyDoc>(text, parser_options(false))
-        .map_err(|err| parse_error(path, text, &err))
-}
-
-/// Turns a serde-saphyr error into a located, explained [`StudyError::Parse`].
-///
-/// When the typed parse fails on a type mismatch but the text is not even
-/// well-formed YAML, the YAML error is the root cause (a missing `}` makes the
-/// next line part of a number) and is reported instead.
-fn parse_error(path: &Path, text: &str, typed: &YamlError) -> StudyError {
-    let (err, index) = match LocationIndex::try_build(text) {
-        Ok(index) => (typed, index),
-        Err(yaml) if is_type_mismatch(innermost(typed)) => {
-            return located_error(path, text, &yaml, &LocationIndex::default());
-        }
-        Err(_) => (typed, LocationIndex::default()),
-    };
-    located_error(path, text, err, &index)
-}
-
-/// Errors about the study format (as opposed to YAML syntax or limits).
-fn is_type_mismatch(err: &YamlError) -> bool {
-    matches!(
-        err,
-        YamlError::InvalidScalar { .. }
-            | YamlError::SerdeInvalidType { .. }
-            | YamlError::SerdeInvalidValue { .. }
-            | YamlError::SerdeInvalidLength { .. }
-            | YamlError::SerdeUnknownVariant { .. }
-            | YamlError::SerdeUnknownField { .. }
-            | YamlError::SerdeMissingField { .. }
-            | YamlError::Unexpected { .. }
-            | YamlError::NullIntoString { .. }
-            | YamlError::Message { .. }
-    )
-}
-
-fn located_error(path: &Path, text: &str, err: &YamlError, index: &LocationIndex) -> StudyError {
-    let inner = innermost(err);
-    let pos = err
-        .location()
-        .filter(|l| l.line() > 0)
-        .map(|l| (l.line(), l.column()));
-    let key = pos.and_then(|p| key_of_error(inner, p, index));
-    let message = match inner {
-        YamlError::Eof { .. } if text.lines().all(is_blank_or_comment) => format!(
-            "the file has no YAML content; a study needs at least the keys {}",
-            schema::required_top_level_keys().join(", ")
-        ),
-        _ => serde_saphyr::MessageFormatter::format_message(
-            &serde_saphyr::UserMessageFormatter,
-            inner,
-        )
-        .into_owned(),
-    };
-    let help = help_for(inner, key.as_ref());
-    StudyError::Parse {
-        path: path.to_owned(),
-        problem: Box::new(Problem {
-            key: key.map(|k| k.to_string()).unwrap_or_default(),
-            line: pos.map(|p| p.0),
-            column: pos.map(|p| p.1),
-            message: match help {
-                Some(help) => format!("{message}; {help}"),
-                None => message,
-            },
-        }),
-        snippet: snippet(path, err),
-    }
-}
-
-/// The error behind snippet and alias wrappers.
-fn innermost(mut err: &YamlError) -> &YamlError {
-    loop {
-        match err {
-            YamlError::WithSnippet { error, .. } | YamlError::AliasError { error, .. } => {
-                err = error;
-            }
-            other => return other,
-        }
-    }
-}
-
-/// The key path an error is about. A missing key is reported at the start of
-/// the mapping that lacks it, so its path is that mapping's path plus the key.
-fn key_of_error(err: &YamlError, pos: Pos, index: &LocationIndex) -> Option<KeyPath> {
-    match err {
-        YamlError::SerdeMissingField { field, .. } => {
-            index.mapping_at(pos).map(|mapping| mapping.key(field))
-        }
-        _ => index.path_at(pos),
-    }
-}
-
-/// A hint on what would be valid, from the schema where it knows.
-fn help_for(err: &YamlError, key: Option<&KeyPath>) -> Option<String> {
-    let node = key.and_then(|k| schema::node_at(k).ok());
-    let described = |verb: &str| {
-        node.map(|n| {
-            let what = n.description().map(|d| format!(" ({})", first_sentence(d)));
-            format!("{verb} {}{}", n.expected(), what.unwrap_or_default())
-        })
-    };
-    match err {
-        YamlError::SerdeMissingField { field, .. } => described(&format!("add `{field}`:")),
-        YamlError::InvalidScalar { .. }
-        | YamlError::SerdeInvalidType { .. }
-        | YamlError::SerdeInvalidValue { .. }
-        | YamlError::NullIntoString { .. }
-        | YamlError::Unexpected { .. } => described("expected"),
-        YamlError::NonFiniteFloat { .. } => Some("sweep values must be finite numbers".into()),
-        YamlError::AliasReplayLimitExceeded { .. }
-        | YamlError::AliasExpansionLimitExceeded { .. }
-        | YamlError::AliasReplayStackDepthExceeded { .. } => Some(format!(
-            "YAML aliases in this file expand to more than {MAX_ALIAS_REPLAY} nodes \
-             (an alias bomb?); a study file needs few or no aliases"
-        )),
-        YamlError::Budget {
-            breach: serde_saphyr::budget::BudgetBreach::Documents { .. },
-            ..
-        } => Some("a study file holds exactly one YAML document; remove the `---` separator and what follows".into()),
-        YamlError::Budget { .. } => Some(format!(
-            "study files are limited to {MAX_DEPTH} levels of nesting, 1 document and a few \
-             thousand nodes"
-        )),
-        _ => None,
-    }
-}
-
-fn is_blank_or_comment(line: &str) -> bool {
-    let line = line.trim();
-    line.is_empty() || line.starts_with('#')
-}
-
-fn first_sentence(text: &str) -> String {
-    let flat = text.replace('\n', " ");
-    match flat.find(". ") {
-        Some(i) => flat[..i].to_owned(),
-        None => flat.trim_end_matches('.').to_owned(),
-    }
-}
-
-/// The parser's rendering of the offending lines, without its first line
-/// (which repeats the message that the problem line already gives).
-fn snippet(path: &Path, err: &YamlError) -> Option<String> {
-    if !matches!(err, YamlError::WithSnippet { .. }) {
-        return None;
-    }
-    let name = path.display().to_string();
-    let options = serde_saphyr::render_options! {
-        formatter: &serde_saphyr::UserMessageFormatter,
-        source_name: Some(name.as_str()),
-    };
-    let rendered = err.render_with_options(options);
-    let body = match rendered.split_once('\n') {
-        Some((first, rest)) if first.starts_with("error:") => rest,
-        _ => rendered.as_str(),
-    };
-    // Without a source window the renderer only repeats the message.
-    Some(body.trim_end().to_owned()).filter(|s| s.contains("-->"))
-}
-
-/// Gives each finding its line and column. A finding under one of the
-/// `overrides` paths (swept keys) points at the override's position instead,
-/// since that is where the offending value was written.
-pub(super) fn locate_findings(
-    findings: &[Finding],
-    index: &LocationIndex,
-    overrides: &[(KeyPath, Option<Pos>)],
-) -> Vec<Problem> {
-    findings
-        .iter()
-        .map(|f| {
-            let pos = overrides
-                .iter()
-                .find(|(swept, _)| f.key.starts_with(swept))
-                .map(|(_, pos)| *pos)
-                .unwrap_or_else(|| index.position_of(&f.key));
-            Problem {
-                key: f.key.to_string(),
-                line: pos.map(|p| p.0),
-                column: pos.map(|p| p.1),
-                message: f.message.clone(),
-            }
-        })
-        .collect()
-}
-
-/// A small valid study shared by the unit tests of this module.
 /// Reads `bridge.modes_file.file` (relative to the study file) and records
 /// its absolute path and SHA-256 in the document.
-pub(super) fn attach_modes_file(path: &Path, doc: &mut StudyDoc) -> Result<(), validate::Finding> {
+fn attach_modes_file(path: &Path, doc: &mut StudyDoc) -> Result<(), Finding> {
     let Some(mf) = doc.bridge.modes_file.as_mut() else {
         return Ok(());
     };
     mf.resolved = None;
-    let file = super::modes_file::locate(path, &mf.file);
-    let (_, sha256) = super::modes_file::read(&file).map_err(|message| validate::Finding {
-        key: KeyPath::parse("bridge.modes_file.file").unwrap_or_default(),
+    let file = modes_file::locate(path, &mf.file);
+    let (_, sha256) = modes_file::read(&file).map_err(|message| Finding {
+        key: key("bridge.modes_file.file"),
         message,
     })?;
     let absolute = std::path::absolute(&file).unwrap_or(file);
-    mf.resolved = Some(super::format::ResolvedFile {
+    mf.resolved = Some(ResolvedFile {
         path: absolute.display().to_string(),
         sha256,
     });
@@ -475,7 +251,7 @@ pub(super) fn attach_modes_file(path: &Path, doc: &mut StudyDoc) -> Result<(), v
 
 /// Reads `track.profile` (relative to the study file) and records its path and
 /// SHA-256 in `track.resolved`, so the profile's content enters job keys.
-pub(super) fn attach_profile(path: &Path, doc: &mut StudyDoc) -> Result<(), validate::Finding> {
+fn attach_profile(path: &Path, doc: &mut StudyDoc) -> Result<(), Finding> {
     let Some(track) = doc.track.as_mut() else {
         return Ok(());
     };
@@ -483,13 +259,13 @@ pub(super) fn attach_profile(path: &Path, doc: &mut StudyDoc) -> Result<(), vali
     let Some(name) = track.profile.as_ref().filter(|n| !n.trim().is_empty()) else {
         return Ok(());
     };
-    let file = super::modes_file::locate(path, name);
-    let (_, sha256) = super::profile_file::read(&file).map_err(|message| validate::Finding {
-        key: KeyPath::parse("track.profile").unwrap_or_default(),
+    let file = modes_file::locate(path, name);
+    let (_, sha256) = profile_file::read(&file).map_err(|message| Finding {
+        key: key("track.profile"),
         message,
     })?;
     let absolute = std::path::absolute(&file).unwrap_or(file);
-    track.resolved = Some(super::format::ResolvedFile {
+    track.resolved = Some(ResolvedFile {
         path: absolute.display().to_string(),
         sha256,
     });
@@ -497,56 +273,8 @@ pub(super) fn attach_profile(path: &Path, doc: &mut StudyDoc) -> Result<(), vali
 }
 
 #[cfg(test)]
-pub(crate) mod tests_support {
-    use super::super::format::StudyDoc;
-
-    /// One paper span, the paper vehicle, a short window.
-    pub const TINY_YAML: &str = "\
-name: tiny
-bridge:
-  spans:
-    - {length: 30.0, EI: 2.459e11, mass_per_length: 3.14e4, damping_ratio: 0.01}
-  modes_per_span: 3
-vehicle:
-  body:      {mass: 41750.0, pitch_inertia: 2.08e6}
-  bogie:     {mass: 3040.0,  pitch_inertia: 3930.0}
-  wheelset:  {mass: 1780.0}
-  primary:   {stiffness: 1.18e6, damping: 3.92e4}
-  secondary: {stiffness: 5.3e5,  damping: 9.02e4}
-  contact:   {stiffness: 1.5e8,  damping: 1.8e5}
-  half_bogie_distance: 8.75
-  half_axle_distance: 1.25
-speed: 60.0
-track:
-  spectrum: fra
-  class: 6
-  safety_factor: 1.0
-frequency:
-  min_hz: 0.6
-  max_hz: 60.0
-  points: 1000
-time:
-  end: 1.0
-  step: 0.001
-solver:
-  method: exact
-outputs:
-  - {name: body_acc, dof: body.bounce, quantity: acceleration}
-  - {name: mid1_disp, bridge_point: {span: 1, position: 0.5}, quantity: displacement}
-  - {name: contact1, contact_force: 1}
-";
-
-    pub fn tiny_doc() -> StudyDoc {
-        match serde_saphyr::from_str(TINY_YAML) {
-            Ok(doc) => doc,
-            Err(e) => panic!("TINY_YAML must parse: {e}"),
-        }
-    }
-}
-
-#[cfg(test)]
 mod tests {
-    use super::tests_support::TINY_YAML;
+    use super::super::tests_support::TINY_YAML;
     use super::*;
     use std::io::Write;
     use std::time::{Duration, Instant};

@@ -42,7 +42,7 @@ impl LocationIndex {
     /// Builds the index, or returns the YAML-level error (syntax, limits) that
     /// prevents it; that error is independent of the study format.
     pub fn try_build(text: &str) -> Result<Self, serde_saphyr::Error> {
-        let options = super::load::parser_options(true);
+        let options = super::yaml::parser_options(true);
         let root = serde_saphyr::from_str_with_options::<Spanned<Node>>(text, options)?;
         let mut entries = Vec::new();
         let pos = to_pos(&root.referenced);

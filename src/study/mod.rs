@@ -9,8 +9,9 @@
 //! * [`format`](mod@format) — the serde + JSON-Schema types, exactly the keys
 //!   of a study file (the committed `schemas/study.schema.json` is generated
 //!   from them; the README explains each block).
-//! * [`load()`] — size limit, YAML parsing with budgets, physics validation; every
-//!   error names file, key path, line and column ([`StudyError`]).
+//! * [`load()`] — size limit, YAML parsing with budgets (`yaml.rs`, `parse.rs`),
+//!   the files a study names, validation; every error names file, key path,
+//!   line and column ([`StudyError`], located by `locate.rs` and `diagnose.rs`).
 //! * [`validate`] — the physics rules, all collected at once.
 //! * [`expand()`] — the cartesian sweep, counted before it is built.
 //! * [`schema_json()`] — the committed `schemas/study.schema.json`.
@@ -19,6 +20,7 @@
 //! only, so it can live at `crate::study` in any crate. Its tests find their
 //! data (`schemas/`, `studies/`, `tests/bad_studies/`) under `CARGO_MANIFEST_DIR`.
 
+mod diagnose;
 pub mod error;
 mod file_cache;
 pub mod format;
@@ -26,44 +28,24 @@ pub mod keypath;
 pub mod load;
 mod locate;
 pub mod modes_file;
+pub mod number;
+mod parse;
 pub mod profile_file;
 pub mod psd_table;
 pub mod schema;
 pub mod sweep;
 pub mod validate;
+mod yaml;
 
 #[cfg(test)]
 mod corpus_tests;
+#[cfg(test)]
+pub(crate) mod tests_support;
 
 pub use error::{Problem, StudyError};
 pub use format::*;
-pub use load::{LoadedStudy, MAX_STUDY_BYTES, load, load_bytes};
+pub use load::{LoadedStudy, load, load_bytes};
+pub use number::format_number;
 pub use schema::schema_json;
 pub use sweep::{Case, case_id, expand, format_value};
-
-/// A number as the study module prints it (case ids, messages): the shortest
-/// text that reads back to the same `f64`, without exponent or trailing `.0`
-/// (`60.0` → `60`, `1.5e8` → `150000000`, `0.25` → `0.25`).
-pub fn format_number(x: f64) -> String {
-    if x == 0.0 {
-        // Also turns -0 into 0.
-        "0".to_owned()
-    } else {
-        format!("{x}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn numbers_print_in_shortest_form() {
-        assert_eq!(format_number(60.0), "60");
-        assert_eq!(format_number(0.25), "0.25");
-        assert_eq!(format_number(1.5e8), "150000000");
-        assert_eq!(format_number(-0.0), "0");
-        assert_eq!(format_number(2.459e11), "245900000000");
-        assert_eq!(format_number(f64::NAN), "NaN");
-    }
-}
+pub use yaml::MAX_STUDY_BYTES;

@@ -11,6 +11,7 @@ use serde_json::Value;
 
 use super::format::StudyDoc;
 use super::keypath::{KeyPath, Seg};
+use super::number::format_number;
 
 /// Title written into the schema (editors show it).
 const TITLE: &str = "vbi-study study file";
@@ -224,7 +225,7 @@ impl SchemaNode {
         let high = get("maximum")
             .map(|m| (m, false))
             .or_else(|| get("exclusiveMaximum").map(|m| (m, true)));
-        let num = super::format_number;
+        let num = format_number;
         match (low, high) {
             (Some((lo, false)), Some((hi, false))) => format!(" from {} to {}", num(lo), num(hi)),
             (Some((lo, lx)), Some((hi, hx))) => format!(

@@ -14,14 +14,14 @@ use std::collections::HashSet;
 
 use serde_json::Value;
 
+use super::diagnose::{self, Override};
 use super::error::{Problem, StudyError};
 use super::format::StudyDoc;
-use super::format_number;
 use super::keypath::{KeyPath, Seg};
-use super::load::{LoadedStudy, locate_findings};
+use super::load::{LoadedStudy, attach_and_check, attach_table};
 use super::locate::{LocationIndex, Pos};
+use super::number::format_number;
 use super::schema;
-use super::validate;
 
 /// Top-level keys that cannot be swept: the name names the output folder of
 /// the whole study, and a sweep cannot sweep itself.
@@ -301,32 +301,27 @@ impl<'a> Context<'a> {
             .map_err(|e| self.sweep_error(format!("case `{id}`: {e}")))?;
         // A swept `track.profile` or `bridge.modes_file.file` names another
         // file: read it for this case (its SHA-256 enters the job keys).
-        let profile = super::load::attach_profile(&self.study.path, &mut doc);
-        let modes = super::load::attach_modes_file(&self.study.path, &mut doc);
-        let mut report = validate::check(&doc);
-        for f in [profile, modes].into_iter().filter_map(Result::err) {
-            report.problems.insert(0, f);
-        }
+        let report = attach_and_check(&self.study.path, &mut doc);
+        let overrides: Vec<Override> = axes.iter().map(|a| (a.path.clone(), a.pos)).collect();
         if !report.problems.is_empty() {
-            let overrides: Vec<(KeyPath, Option<Pos>)> =
-                axes.iter().map(|a| (a.path.clone(), a.pos)).collect();
-            return Err(StudyError::Invalid {
-                path: self.study.path.clone(),
-                case: Some(id),
-                problems: locate_findings(&report.problems, &self.index, &overrides),
-            });
+            return Err(diagnose::invalid(
+                &self.study.path,
+                Some(id),
+                &report.problems,
+                &self.index,
+                &overrides,
+            ));
         }
-        let overrides: Vec<(KeyPath, Option<Pos>)> =
-            axes.iter().map(|a| (a.path.clone(), a.pos)).collect();
-        super::load::attach_table(&self.study.path, &mut doc, &self.study.source, &overrides)
-            .map_err(|e| match e {
+        attach_table(&self.study.path, &mut doc, &self.study.source, &overrides).map_err(|e| {
+            match e {
                 StudyError::Invalid { path, problems, .. } => StudyError::Invalid {
                     path,
                     case: Some(id.clone()),
                     problems,
                 },
                 other => other,
-            })?;
+            }
+        })?;
         Ok(Case {
             id,
             sweep,
@@ -449,27 +444,10 @@ fn out_of_range(list: &KeyPath, len: usize, index: usize) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::load::tests_support::{TINY_YAML, tiny_doc};
+    use super::super::tests_support::{TINY_YAML, study, tiny_doc};
     use super::*;
     use serde_json::json;
-    use std::path::PathBuf;
     use std::time::{Duration, Instant};
-
-    /// A loaded study whose text is TINY_YAML plus `extra` (a sweep block).
-    fn study(extra: &str) -> LoadedStudy {
-        let source = format!("{TINY_YAML}{extra}");
-        let doc = match super::super::load::parse(std::path::Path::new("s.yaml"), &source) {
-            Ok(doc) => doc,
-            Err(e) => panic!("{e}"),
-        };
-        LoadedStudy {
-            path: PathBuf::from("s.yaml"),
-            sha256: String::new(),
-            doc,
-            warnings: Vec::new(),
-            source,
-        }
-    }
 
     fn cases(extra: &str) -> Vec<Case> {
         match expand(&study(extra), 10_000) {
@@ -508,7 +486,7 @@ mod tests {
     #[test]
     fn non_finite_sweep_values_are_refused_by_the_parser() {
         let source = format!("{TINY_YAML}sweep:\n  speed: [60, .nan]\n");
-        let err = super::super::load::parse(std::path::Path::new("s.yaml"), &source)
+        let err = super::super::parse::parse(std::path::Path::new("s.yaml"), &source)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();

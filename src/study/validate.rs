@@ -9,9 +9,9 @@ use std::f64::consts::PI;
 use super::format::{
     ModesFile, RigidBody, Spacing, Span, Spectrum, SpringDamper, StudyDoc, TrackClass, Vehicle,
 };
-use super::format_number as num;
 use super::keypath::KeyPath;
 use super::modes_file;
+use super::number::format_number as num;
 
 mod deterministic;
 pub use deterministic::DEFAULT_PROFILE_RUN_IN;
@@ -1127,7 +1127,7 @@ impl Checker {
 #[cfg(test)]
 mod tests {
     use super::super::format::{BridgePoint, Epsd, MonteCarlo, Output};
-    use super::super::load::tests_support::tiny_doc;
+    use super::super::tests_support::tiny_doc;
     use super::*;
 
     fn keys(report: &Report) -> Vec<String> {

@@ -252,7 +252,7 @@ mod tests {
     }
 
     fn moving_force_doc() -> StudyDoc {
-        let mut doc = crate::study::load::tests_support::tiny_doc();
+        let mut doc = crate::study::tests_support::tiny_doc();
         doc.vehicle = None;
         doc.track = None;
         doc.frequency = None;
@@ -279,7 +279,7 @@ mod tests {
     #[test]
     fn moving_force_rules_name_the_key() {
         let mut doc = moving_force_doc();
-        doc.frequency = crate::study::load::tests_support::tiny_doc().frequency;
+        doc.frequency = crate::study::tests_support::tiny_doc().frequency;
         assert!(has(&doc, "frequency", "no meaning here"));
         let mut doc = moving_force_doc();
         doc.moving_forces = Some(MovingForces {
@@ -312,21 +312,21 @@ mod tests {
         let mut doc = moving_force_doc();
         doc.bridge.continuous = true;
         assert!(has(&doc, "bridge.continuous", "simply supported"));
-        doc.vehicle = crate::study::load::tests_support::tiny_doc().vehicle;
+        doc.vehicle = crate::study::tests_support::tiny_doc().vehicle;
         assert!(has(&doc, "vehicle", "not both"));
     }
 
     #[test]
     fn a_spectral_study_still_needs_its_blocks() {
-        let mut doc = crate::study::load::tests_support::tiny_doc();
+        let mut doc = crate::study::tests_support::tiny_doc();
         doc.frequency = None;
         doc.solver = None;
         assert!(has(&doc, "frequency", "needs `frequency`"));
         assert!(has(&doc, "solver", "needs `solver`"));
-        let mut doc = crate::study::load::tests_support::tiny_doc();
+        let mut doc = crate::study::tests_support::tiny_doc();
         doc.track = None;
         assert!(has(&doc, "track", "needs `track`"));
-        let mut doc = crate::study::load::tests_support::tiny_doc();
+        let mut doc = crate::study::tests_support::tiny_doc();
         if let Some(t) = doc.track.as_mut() {
             t.spectrum = None;
             t.class = None;
@@ -336,7 +336,7 @@ mod tests {
 
     #[test]
     fn a_profile_refuses_spectrum_keys_and_spectral_blocks() {
-        let mut doc = crate::study::load::tests_support::tiny_doc();
+        let mut doc = crate::study::tests_support::tiny_doc();
         if let Some(t) = doc.track.as_mut() {
             t.profile = Some("p.csv".into());
         }
