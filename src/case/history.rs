@@ -156,8 +156,6 @@ pub fn resolve_history(doc: &StudyDoc) -> HistoryCase {
         schedule,
         outputs,
         profile,
-        run_in: track
-            .run_in
-            .unwrap_or(study::validate::DEFAULT_PROFILE_RUN_IN),
+        run_in: track.run_in.unwrap_or(study::DEFAULT_PROFILE_RUN_IN),
     })
 }

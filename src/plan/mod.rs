@@ -40,6 +40,8 @@ pub const KEY_FORMAT: u32 = 10;
 
 /// Samples per Monte Carlo batch.
 pub const MC_BATCH: u64 = 64;
+// The kept sample histories (`monte_carlo.paths`) all come from the first batch.
+const _: () = assert!(MC_BATCH >= crate::study::MAX_MC_PATHS as u64);
 
 /// Frequencies per FRF chunk: enough lanes for the vector units, small
 /// enough that a chunk's state stays in cache and the chunks keep every

@@ -446,6 +446,9 @@ fn default_safety_factor() -> f64 {
     0.25
 }
 
+/// Default `track.run_in` of a profile study, s.
+pub const DEFAULT_PROFILE_RUN_IN: f64 = 3.0;
+
 /// A track class: a number (FRA) or a name (ISO 8608 letter, SNCF level).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
@@ -724,12 +727,16 @@ pub struct MonteCarlo {
         default = "default_mc_paths",
         skip_serializing_if = "is_default_mc_paths"
     )]
-    #[schemars(range(max = 64))]
+    #[schemars(range(max = MAX_MC_PATHS))]
     pub paths: u32,
 }
 
 /// Contract-free default of `monte_carlo.paths`.
 pub const DEFAULT_MC_PATHS: u32 = 3;
+
+/// Most `monte_carlo.paths`: the kept histories all come from the first
+/// Monte Carlo batch, which the planner sizes to hold them.
+pub const MAX_MC_PATHS: u32 = 64;
 
 fn default_mc_paths() -> u32 {
     DEFAULT_MC_PATHS

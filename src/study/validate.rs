@@ -7,14 +7,14 @@
 use std::f64::consts::PI;
 
 use super::format::{
-    ModesFile, RigidBody, Spacing, Span, Spectrum, SpringDamper, StudyDoc, TrackClass, Vehicle,
+    MAX_MC_PATHS, ModesFile, RigidBody, Spacing, Span, Spectrum, SpringDamper, StudyDoc,
+    TrackClass, Vehicle,
 };
 use super::keypath::KeyPath;
 use super::modes_file;
 use super::number::format_number as num;
 
 mod deterministic;
-pub use deterministic::DEFAULT_PROFILE_RUN_IN;
 
 /// Highest accepted `bridge.modes_per_span`.
 pub const MAX_MODES_PER_SPAN: u32 = 50;
@@ -723,12 +723,11 @@ impl Checker {
             );
         }
         self.non_negative(path("monte_carlo.run_in"), mc.run_in, "run_in (s)");
-        if mc.paths as u64 > crate::plan::MC_BATCH {
+        if mc.paths > MAX_MC_PATHS {
             self.fail(
                 path("monte_carlo.paths"),
                 format!(
-                    "paths (sample histories kept for plots) must be at most {}, got {}",
-                    crate::plan::MC_BATCH,
+                    "paths (sample histories kept for plots) must be at most {MAX_MC_PATHS}, got {}",
                     mc.paths
                 ),
             );

@@ -5,10 +5,7 @@
 
 use super::{Checker, num, path};
 use crate::model::hslm::{HSLM_A, HslmTrain};
-use crate::study::format::{MovingForces, StudyDoc};
-
-/// Default `track.run_in` of a profile study, s.
-pub const DEFAULT_PROFILE_RUN_IN: f64 = 3.0;
+use crate::study::format::{DEFAULT_PROFILE_RUN_IN, MovingForces, StudyDoc};
 
 impl Checker {
     /// Which blocks an analysis needs and which it refuses.
