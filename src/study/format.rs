@@ -8,7 +8,7 @@
 //! `schemas/study.schema.json`, which editors show as hover help; keep the
 //! units in them. Physical constraints that a schema can express are added as
 //! `minimum`/`maximum` so editors flag them early, but the authoritative
-//! checks (which collect every problem at once) live in `validate.rs`.
+//! checks (which collect every problem at once) live in `validate/`.
 
 use std::borrow::Cow;
 use std::fmt;

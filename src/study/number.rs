@@ -13,6 +13,15 @@ pub fn format_number(x: f64) -> String {
     }
 }
 
+/// Rounds to 4 significant digits for messages.
+pub fn round_sig(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(3 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

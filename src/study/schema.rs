@@ -309,7 +309,7 @@ mod tests {
             "one of `exact`, `perturbation`"
         );
         assert!(node("monte_carlo").optional);
-        // Optional in the schema: only spectral studies need it (validate.rs).
+        // Optional in the schema: only spectral studies need it (validate/analysis.rs).
         assert!(node("solver").optional);
         assert!(!node("time").optional);
         assert_eq!(node("monte_carlo.samples").expected(), "a whole number ≥ 2");

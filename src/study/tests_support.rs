@@ -1,10 +1,12 @@
-//! What the unit tests of the study layer share: a small valid study.
+//! What the unit tests of the study layer share: a small valid study and
+//! ways to ask about a report.
 
 use std::path::{Path, PathBuf};
 
 use super::format::StudyDoc;
 use super::load::LoadedStudy;
 use super::parse::parse;
+use super::validate::Report;
 
 /// One paper span, the paper vehicle, a short window.
 pub const TINY_YAML: &str = "\
@@ -64,4 +66,17 @@ pub fn study(extra: &str) -> LoadedStudy {
         warnings: Vec::new(),
         source,
     }
+}
+
+/// The keys of a report's problems, in order.
+pub fn keys(report: &Report) -> Vec<String> {
+    report.problems.iter().map(|f| f.key.to_string()).collect()
+}
+
+/// Whether a problem at `key` says `fragment`.
+pub fn has(report: &Report, key: &str, fragment: &str) -> bool {
+    report
+        .problems
+        .iter()
+        .any(|f| f.key.to_string() == key && f.message.contains(fragment))
 }

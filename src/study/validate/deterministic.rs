@@ -1,81 +1,16 @@
 //! Rules of the deterministic studies: `moving_forces` (EN 1991-2 HSLM-A or
 //! an axle list on the bridge modes) and `track.profile` (a measured profile
 //! through the coupled model). Neither has a frequency band, an FRF solver or
-//! random outputs, so those blocks are refused rather than silently ignored.
+//! random outputs, so those blocks are refused rather than silently ignored
+//! (see `analysis.rs`).
 
-use super::{Checker, num, path};
+use super::super::format::{DEFAULT_PROFILE_RUN_IN, MovingForces, Quantity, StudyDoc};
+use super::super::keypath::path;
+use super::super::number::format_number as num;
+use super::checker::Checker;
 use crate::model::hslm::{HSLM_A, HslmTrain};
-use crate::study::format::{DEFAULT_PROFILE_RUN_IN, MovingForces, StudyDoc};
 
 impl Checker {
-    /// Which blocks an analysis needs and which it refuses.
-    pub(super) fn analysis_blocks(&mut self, doc: &StudyDoc) {
-        let profile = doc.track.as_ref().is_some_and(|t| t.profile.is_some());
-        let why = if doc.moving_forces.is_some() {
-            "a `moving_forces` study is the exact response to constant forces (no irregularity, \
-             no vehicle, no random part)"
-        } else if profile {
-            "a `track.profile` study is one deterministic time history of the measured profile"
-        } else {
-            ""
-        };
-        let refuse = |c: &mut Checker, key: &str, present: bool| {
-            if present {
-                c.fail(
-                    path(key),
-                    format!("`{key}` has no meaning here: {why}; remove it"),
-                );
-            }
-        };
-        if doc.moving_forces.is_some() {
-            if doc.vehicle.is_some() || doc.train.is_some() {
-                let key = if doc.vehicle.is_some() {
-                    "vehicle"
-                } else {
-                    "train"
-                };
-                self.fail(
-                    path(key),
-                    "give either `moving_forces` (constant axle forces) or a `vehicle`/`train` \
-                     (the coupled model), not both",
-                );
-            }
-            refuse(self, "track", doc.track.is_some());
-        }
-        if doc.is_deterministic() {
-            refuse(self, "frequency", doc.frequency.is_some());
-            refuse(self, "solver", doc.solver.is_some());
-            refuse(self, "epsd", doc.epsd.is_some());
-            refuse(self, "monte_carlo", doc.monte_carlo.is_some());
-            refuse(self, "checks", doc.checks.is_some());
-            return;
-        }
-        let hint = "(or `moving_forces` / `track.profile` for a deterministic time history)";
-        match &doc.track {
-            None => self.fail(
-                path("track"),
-                format!("the study needs `track`: an irregularity `spectrum` {hint}"),
-            ),
-            Some(t) if t.spectrum.is_none() => self.fail(
-                path("track.spectrum"),
-                "`track` needs `spectrum` (a random analysis) or `profile` (a measured profile CSV)",
-            ),
-            Some(_) => {}
-        }
-        if doc.frequency.is_none() {
-            self.fail(
-                path("frequency"),
-                format!("a spectral study needs `frequency`: min_hz, max_hz, points {hint}"),
-            );
-        }
-        if doc.solver.is_none() {
-            self.fail(
-                path("solver"),
-                format!("a spectral study needs `solver`: method exact or perturbation {hint}"),
-            );
-        }
-    }
-
     pub(super) fn moving_forces(&mut self, doc: &StudyDoc, mf: &MovingForces) {
         let names = || HSLM_A.iter().map(|t| t.name).collect::<Vec<_>>().join(", ");
         match (&mf.hslm, &mf.axles) {
@@ -158,7 +93,7 @@ impl Checker {
                         o.name
                     ),
                 );
-            } else if o.quantity == Some(crate::study::Quantity::Velocity) {
+            } else if o.quantity == Some(Quantity::Velocity) {
                 self.fail(
                     at.key("quantity"),
                     format!(

@@ -1,0 +1,113 @@
+//! The outputs: unique names, exactly one target each, bridge points on a
+//! span, and DOFs and wheelsets the vehicle has.
+
+use super::super::format::StudyDoc;
+use super::super::keypath::{KeyPath, path};
+use super::super::number::format_number as num;
+use super::checker::Checker;
+
+impl Checker {
+    pub(super) fn outputs(&mut self, doc: &StudyDoc) {
+        if doc.outputs.is_empty() {
+            self.fail(path("outputs"), "the study needs at least one output");
+        }
+        let spans = doc.bridge.spans.len();
+        let vehicle = crate::case::vehicle(doc).ok().map(|(v, _)| v);
+        for (i, out) in doc.outputs.iter().enumerate() {
+            let at = path("outputs").index(i);
+            self.output_name(&at, &out.name, doc, i);
+            if let Err(why) = out.target() {
+                self.fail(at.clone(), why);
+            }
+            if let Some(p) = &out.bridge_point {
+                if p.span == 0 || p.span as usize > spans {
+                    self.fail(
+                        at.key("bridge_point").key("span"),
+                        format!(
+                            "output `{}`: span {} does not exist; spans are numbered 1 to {spans}",
+                            out.name, p.span
+                        ),
+                    );
+                }
+                if !(p.position.is_finite() && (0.0..=1.0).contains(&p.position)) {
+                    self.fail(
+                        at.key("bridge_point").key("position"),
+                        format!(
+                            "output `{}`: position is a fraction of the span length and must be in \
+                             [0, 1], got {}",
+                            out.name,
+                            num(p.position)
+                        ),
+                    );
+                }
+            }
+            let Some(vehicle) = &vehicle else { continue };
+            let wheelsets = vehicle.wheelsets.len();
+            if let Some(w) = out.contact_force
+                && !(1..=wheelsets).contains(&(w as usize))
+            {
+                self.fail(
+                    at.key("contact_force"),
+                    format!(
+                        "output `{}`: wheelset {w} does not exist; wheelsets are numbered 1 \
+                         (leading) to {wheelsets}",
+                        out.name
+                    ),
+                );
+            }
+            if let Some(dof) = &out.dof
+                && vehicle.dof_index(dof).is_none()
+            {
+                self.fail(
+                    at.key("dof"),
+                    format!(
+                        "output `{}`: unknown dof `{dof}`; this {} has: {}",
+                        out.name,
+                        if doc.train.is_some() {
+                            "train"
+                        } else {
+                            "vehicle"
+                        },
+                        dof_summary(vehicle)
+                    ),
+                );
+            }
+        }
+    }
+
+    fn output_name(&mut self, at: &KeyPath, name: &str, doc: &StudyDoc, i: usize) {
+        let ok = !name.is_empty()
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_');
+        if !ok {
+            self.fail(
+                at.key("name"),
+                format!("output name `{name}` must match [a-z0-9_]+"),
+            );
+        }
+        if let Some(first) = doc.outputs[..i].iter().position(|o| o.name == name) {
+            self.fail(
+                at.key("name"),
+                format!(
+                    "output name `{name}` is already used by outputs[{first}]; names must be unique"
+                ),
+            );
+        }
+    }
+}
+
+/// The DOF names of a vehicle for an error message (the first 24 of a long train).
+fn dof_summary(v: &crate::model::Vehicle) -> String {
+    const SHOWN: usize = 24;
+    let names: Vec<&str> = v.dofs.iter().map(|d| d.name.as_str()).collect();
+    if names.len() <= SHOWN {
+        return names.join(", ");
+    }
+    format!(
+        "{}, … ({} in all, up to {})",
+        names[..SHOWN].join(", "),
+        names.len(),
+        names[names.len() - 1]
+    )
+}
