@@ -24,7 +24,7 @@ fn main() {
 }
 
 fn paper_doc() -> StudyDoc {
-    vbi_study::study::load(Path::new(concat!(
+    vbi_study::case::load(Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/studies/paper-three-span.yaml"
     )))
@@ -519,7 +519,7 @@ fn scale_vehicles_maps(b: Bencher, vehicles: u32) {
 
 /// The paper train with `vehicles` coaches, 250 frequencies, 1 s.
 fn train_case(vehicles: u32) -> ResolvedCase {
-    let mut doc = vbi_study::study::load(Path::new(concat!(
+    let mut doc = vbi_study::case::load(Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/studies/paper-train.yaml"
     )))

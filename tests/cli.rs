@@ -114,8 +114,8 @@ fn run_writes_the_contract_files_with_the_library_values() {
     let out = tmp.path().join("out");
     let log = run_ok(&out, &["--jobs", "2"]);
     assert!(log.contains("done: 1 study, 4 cases"), "{log}");
-    let study = vbi_study::study::load(&small_study()).unwrap();
-    let cases = vbi_study::study::expand(&study, 100).unwrap();
+    let study = vbi_study::case::load(&small_study()).unwrap();
+    let cases = vbi_study::case::expand(&study, 100).unwrap();
     assert_eq!(case_dirs(&out).len(), 4);
     for case in &cases {
         let dir = out.join("small-sweep").join(&case.id);

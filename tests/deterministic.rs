@@ -198,7 +198,7 @@ fn profile_case(csv: &str) -> vbi_study::case::history::ProfileCase {
         );
     let path = tmp.path().join("p.yaml");
     std::fs::write(&path, text).unwrap();
-    let study = vbi_study::study::load(&path).unwrap();
+    let study = vbi_study::case::load(&path).unwrap();
     match resolve_history(&study.doc) {
         HistoryCase::Profile(p) => p,
         HistoryCase::MovingForces(_) => panic!("a profile study"),

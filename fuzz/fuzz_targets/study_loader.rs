@@ -7,7 +7,7 @@ use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 
 fuzz_target!(|data: &[u8]| {
-    if let Ok(study) = vbi_study::study::load_bytes(Path::new("fuzz.yaml"), data.to_vec()) {
-        let _ = vbi_study::study::expand(&study, 1000);
+    if let Ok(study) = vbi_study::case::load_bytes(Path::new("fuzz.yaml"), data.to_vec()) {
+        let _ = vbi_study::case::expand(&study, 1000);
     }
 });

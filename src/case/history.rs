@@ -94,13 +94,13 @@ impl HistoryCase {
 pub fn axles(mf: &study::MovingForces) -> (Vec<f64>, Vec<f64>) {
     match (&mf.hslm, &mf.axles) {
         (Some(name), _) => {
-            let t = HslmTrain::by_name(name).expect("the HSLM name is validated by study::load");
+            let t = HslmTrain::by_name(name).expect("the HSLM name is validated by case::check");
             let e = t.axle_offsets();
             let p = vec![t.force; e.len()];
             (e, p)
         }
         (None, Some(list)) => list.iter().map(|a| (a.offset, a.load)).unzip(),
-        (None, None) => unreachable!("moving_forces is validated by study::load"),
+        (None, None) => unreachable!("moving_forces is validated by case::check"),
     }
 }
 

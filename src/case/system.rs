@@ -4,8 +4,8 @@
 use std::f64::consts::PI;
 
 use super::vehicle::vehicle;
-use crate::model::{self, System};
-use crate::study::{self, StudyDoc};
+use crate::model::{self, System, bridge::TabulatedShapes};
+use crate::study::{self, StudyDoc, modes_file::ModeTable};
 
 /// The bridge of a validated document: simply supported spans, a
 /// continuous beam, or tabulated modes.
@@ -24,13 +24,8 @@ pub fn bridge(b: &study::Bridge) -> model::Bridge {
             }
         };
         let lengths: Vec<f64> = b.spans.iter().map(|s| s.length).collect();
-        let mut supports = vec![0.0];
-        for l in &lengths {
-            supports.push(supports[supports.len() - 1] + l);
-        }
-        let shapes =
-            model::bridge::TabulatedShapes::new(table.x.clone(), table.columns.clone(), &supports)
-                .expect("the modes file is validated against the spans by study::load");
+        let shapes = tabulated_shapes(b, &table)
+            .expect("the modes file is validated against the spans by case::check");
         let modes = mf
             .modes
             .iter()
@@ -57,10 +52,20 @@ pub fn bridge(b: &study::Bridge) -> model::Bridge {
     }
 }
 
+/// The mode shapes of a modes file laid over the bridge's spans; `Err` says
+/// why the table does not fit them.
+pub fn tabulated_shapes(b: &study::Bridge, table: &ModeTable) -> Result<TabulatedShapes, String> {
+    let mut supports = vec![0.0];
+    for s in &b.spans {
+        supports.push(supports[supports.len() - 1] + s.length);
+    }
+    TabulatedShapes::new(table.x.clone(), table.columns.clone(), &supports)
+}
+
 /// The coupled system of a study document.
 pub fn system(doc: &StudyDoc) -> System {
     let (vehicle, contacts) =
-        vehicle(doc).expect("the vehicle is validated by study::load before resolution");
+        vehicle(doc).expect("the vehicle is validated by case::check before resolution");
     System::with_contacts(
         vehicle,
         bridge(&doc.bridge),

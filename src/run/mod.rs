@@ -25,7 +25,7 @@ use crate::solve::{Method, StepMaps};
 use crate::store::Checkpoints;
 use crate::store::checkpoint::{JobRecord, JobState, ReadOnly};
 use crate::store::manifest::{self, Manifest};
-use crate::study::{self, Case, LoadedStudy};
+use crate::study::{Case, LoadedStudy};
 
 /// Cases above which a sweep needs `--yes`.
 pub const MAX_CASES_WITHOUT_YES: usize = 10_000;
@@ -94,7 +94,7 @@ pub fn load_all(paths: &[PathBuf], yes: bool) -> Result<Vec<(LoadedStudy, Vec<Ca
     let mut out = Vec::new();
     let mut names: HashMap<String, PathBuf> = HashMap::new();
     for p in paths {
-        let s = study::load(p)?;
+        let s = crate::case::load(p)?;
         if let Some(other) = names.insert(s.doc.name.clone(), p.clone()) {
             return Err(Error::Usage(format!(
                 "{} and {} both have `name: {}`; each study writes to its own folder, so names must differ",
@@ -103,7 +103,7 @@ pub fn load_all(paths: &[PathBuf], yes: bool) -> Result<Vec<(LoadedStudy, Vec<Ca
                 s.doc.name
             )));
         }
-        let cases = study::expand(&s, max)?;
+        let cases = crate::case::expand(&s, max)?;
         out.push((s, cases));
     }
     Ok(out)

@@ -1,4 +1,5 @@
-//! [`load`]: the one way a study file enters the program.
+//! [`load`]: a study file read, parsed and validated (the program calls it
+//! through `case::load`, which supplies the rules that need the model).
 //!
 //! Order matters for safety: the size is checked before the file is read,
 //! the parser runs with explicit budgets (aliases, depth, nodes) so a hostile
@@ -20,7 +21,7 @@ use super::locate::LocationIndex;
 use super::number::format_number;
 use super::parse::parse;
 use super::psd_table::PsdTable;
-use super::validate::{self, Finding, Report};
+use super::validate::{self, Finding, ModelRules, Report};
 use super::yaml::MAX_STUDY_BYTES;
 use super::{modes_file, profile_file};
 
@@ -39,24 +40,29 @@ pub struct LoadedStudy {
     pub source: String,
 }
 
-/// Reads, parses and validates one study file.
+/// Reads, parses and validates one study file: the format's rules, then
+/// `model`, the rules that need the built model (`case::load` passes them).
 ///
 /// Errors name the file, the key path, the line and column, and what would
 /// be valid; see [`StudyError`].
-pub fn load(path: &Path) -> Result<LoadedStudy, StudyError> {
-    load_bytes(path, read_limited(path, MAX_STUDY_BYTES)?)
+pub fn load(path: &Path, model: ModelRules) -> Result<LoadedStudy, StudyError> {
+    load_bytes(path, read_limited(path, MAX_STUDY_BYTES)?, model)
 }
 
 /// [`load`] for bytes already in memory (`path` names them in messages):
 /// the entry point of the fuzz target.
-pub fn load_bytes(path: &Path, bytes: Vec<u8>) -> Result<LoadedStudy, StudyError> {
+pub fn load_bytes(
+    path: &Path,
+    bytes: Vec<u8>,
+    model: ModelRules,
+) -> Result<LoadedStudy, StudyError> {
     if bytes.len() as u64 > MAX_STUDY_BYTES {
         return Err(too_large(path, bytes.len() as u64, MAX_STUDY_BYTES));
     }
     let sha256 = hex::encode(Sha256::digest(&bytes));
     let source = decode(path, bytes)?;
     let mut doc = parse(path, &source)?;
-    let report = attach_and_check(path, &mut doc);
+    let report = attach_and_check(path, &mut doc, model);
     if !report.problems.is_empty() {
         let index = LocationIndex::build(&source);
         return Err(diagnose::invalid(path, None, &report.problems, &index, &[]));
@@ -72,12 +78,13 @@ pub fn load_bytes(path: &Path, bytes: Vec<u8>) -> Result<LoadedStudy, StudyError
 }
 
 /// Reads the modes file and the profile `doc` names (relative to the study
-/// file at `path`), then validates it. A file that cannot be read comes
-/// first among the findings.
-pub(super) fn attach_and_check(path: &Path, doc: &mut StudyDoc) -> Report {
+/// file at `path`), then runs the format's rules and `model` on it. A file
+/// that cannot be read comes first among the findings.
+pub(super) fn attach_and_check(path: &Path, doc: &mut StudyDoc, model: ModelRules) -> Report {
     let modes = attach_modes_file(path, doc);
     let profile = attach_profile(path, doc);
     let mut report = validate::check(doc);
+    model(doc, &mut report);
     for f in [profile, modes].into_iter().filter_map(Result::err) {
         report.problems.insert(0, f);
     }
@@ -274,7 +281,7 @@ fn attach_profile(path: &Path, doc: &mut StudyDoc) -> Result<(), Finding> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests_support::TINY_YAML;
+    use super::super::tests_support::{TINY_YAML, format_only};
     use super::*;
     use std::io::Write;
     use std::time::{Duration, Instant};
@@ -298,7 +305,7 @@ mod tests {
     fn load_text(text: &str) -> (PathBuf, Result<LoadedStudy, StudyError>) {
         let dir = tempdir();
         let path = write(&dir, "study.yaml", text);
-        let result = load(&path);
+        let result = load(&path, format_only);
         (path, result)
     }
 
@@ -340,7 +347,10 @@ mod tests {
             panic!("{e}");
         }
         let start = Instant::now();
-        let err = load(&path).err().map(|e| e.to_string()).unwrap_or_default();
+        let err = load(&path, format_only)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         assert!(start.elapsed() < Duration::from_secs(1));
         assert!(err.contains("big.yaml"), "{err}");
         assert!(err.contains(&(MAX_STUDY_BYTES * 64).to_string()), "{err}");
@@ -356,14 +366,14 @@ mod tests {
         }
         let path = write(&dir, "padded.yaml", &text);
         let start = Instant::now();
-        let result = load(&path);
+        let result = load(&path, format_only);
         assert!(start.elapsed() < Duration::from_secs(1));
         assert!(matches!(result, Err(StudyError::TooLarge { .. })));
     }
 
     #[test]
     fn missing_file_names_the_path() {
-        let err = load(Path::new("/nonexistent/dir/s.yaml"))
+        let err = load(Path::new("/nonexistent/dir/s.yaml"), format_only)
             .err()
             .map(|e| e.to_string());
         let err = err.unwrap_or_default();
@@ -464,7 +474,10 @@ mod tests {
         if let Err(e) = std::fs::write(&path, &bytes) {
             panic!("{e}");
         }
-        let err = load(&path).err().map(|e| e.to_string()).unwrap_or_default();
+        let err = load(&path, format_only)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
         assert!(err.contains("bin.yaml:2:9: the file is not UTF-8"), "{err}");
     }
 

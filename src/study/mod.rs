@@ -12,13 +12,16 @@
 //! * [`load()`] — size limit, YAML parsing with budgets (`yaml.rs`, `parse.rs`),
 //!   the files a study names, validation; every error names file, key path,
 //!   line and column ([`StudyError`], located by `locate.rs` and `diagnose.rs`).
-//! * [`validate`] — the physics rules, all collected at once.
+//! * [`validate`] — the format's rules, all collected at once.
 //! * [`expand()`] — the cartesian sweep, counted before it is built.
 //! * [`schema_json()`] — the committed `schemas/study.schema.json`.
 //!
-//! The folder is self-contained: it refers to its own items through `super::`
-//! only, so it can live at `crate::study` in any crate. Its tests find their
-//! data (`schemas/`, `studies/`, `tests/bad_studies/`) under `CARGO_MANIFEST_DIR`.
+//! This layer sits below the model: rules that need a built model are passed
+//! in by the caller ([`ModelRules`]; the program's loading step is
+//! `case::load`). Apart from the measured profile's type (`crate::track`), the
+//! folder refers to its own items only, through `super::`. Its tests find
+//! the committed schema under `CARGO_MANIFEST_DIR`; the file-based tests of
+//! shipped and bad studies go through the full loading step, in `case`.
 
 mod diagnose;
 pub mod error;
@@ -38,8 +41,6 @@ pub mod validate;
 mod yaml;
 
 #[cfg(test)]
-mod corpus_tests;
-#[cfg(test)]
 pub(crate) mod tests_support;
 
 pub use error::{Problem, StudyError};
@@ -48,4 +49,5 @@ pub use load::{LoadedStudy, load, load_bytes};
 pub use number::format_number;
 pub use schema::schema_json;
 pub use sweep::{Case, case_id, expand, format_value};
+pub use validate::{ModelRules, Report};
 pub use yaml::MAX_STUDY_BYTES;

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::file_cache::FileCache;
+use super::format::ModesFile;
 
 /// The numbers of a modes file: `x` and one column per mode.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +57,11 @@ pub fn read(path: &Path) -> Result<(Arc<ModeTable>, String), String> {
 /// The table of a file already read, by its SHA-256.
 pub fn cached(sha256: &str) -> Option<Arc<ModeTable>> {
     CACHE.get(sha256)
+}
+
+/// The table the loader read for `mf`, if it could read it.
+pub fn loaded(mf: &ModesFile) -> Option<Arc<ModeTable>> {
+    mf.resolved.as_ref().and_then(|r| cached(&r.sha256))
 }
 
 /// Parses the CSV text; errors start with `line:`.

@@ -22,6 +22,7 @@ use super::load::{LoadedStudy, attach_and_check, attach_table};
 use super::locate::{LocationIndex, Pos};
 use super::number::format_number;
 use super::schema;
+use super::validate::ModelRules;
 
 /// Top-level keys that cannot be swept: the name names the output folder of
 /// the whole study, and a sweep cannot sweep itself.
@@ -44,8 +45,13 @@ pub struct Case {
 ///
 /// Refuses more than `max_cases` cases (counted before any case is built),
 /// unknown or unsweepable keys, empty or ill-typed value lists, and any case
-/// that fails physics validation (the error names the case id).
-pub fn expand(study: &LoadedStudy, max_cases: usize) -> Result<Vec<Case>, StudyError> {
+/// that fails validation — the format's rules or `model`, the rules that need
+/// the built model (`case::expand` passes them); the error names the case id.
+pub fn expand(
+    study: &LoadedStudy,
+    max_cases: usize,
+    model: ModelRules,
+) -> Result<Vec<Case>, StudyError> {
     let mut base = study.doc.clone();
     let sweep = base.sweep.take().map(|s| s.0).unwrap_or_default();
     if sweep.is_empty() {
@@ -60,7 +66,7 @@ pub fn expand(study: &LoadedStudy, max_cases: usize) -> Result<Vec<Case>, StudyE
             warnings,
         }]);
     }
-    let ctx = Context::new(study);
+    let ctx = Context::new(study, model);
     let axes = ctx.axes(&sweep)?;
     ctx.check_count(&axes, max_cases)?;
     for axis in &axes {
@@ -84,17 +90,20 @@ struct Axis {
     pos: Option<Pos>,
 }
 
-/// What error messages need: the file and where its sweep keys are.
+/// What building the cases needs: the file, where its sweep keys are (for
+/// error messages) and the model's rules (for each case).
 struct Context<'a> {
     study: &'a LoadedStudy,
     index: LocationIndex,
+    model: ModelRules,
 }
 
 impl<'a> Context<'a> {
-    fn new(study: &'a LoadedStudy) -> Self {
+    fn new(study: &'a LoadedStudy, model: ModelRules) -> Self {
         Context {
             study,
             index: LocationIndex::build(&study.source),
+            model,
         }
     }
 
@@ -301,7 +310,7 @@ impl<'a> Context<'a> {
             .map_err(|e| self.sweep_error(format!("case `{id}`: {e}")))?;
         // A swept `track.profile` or `bridge.modes_file.file` names another
         // file: read it for this case (its SHA-256 enters the job keys).
-        let report = attach_and_check(&self.study.path, &mut doc);
+        let report = attach_and_check(&self.study.path, &mut doc, self.model);
         let overrides: Vec<Override> = axes.iter().map(|a| (a.path.clone(), a.pos)).collect();
         if !report.problems.is_empty() {
             return Err(diagnose::invalid(
@@ -444,20 +453,20 @@ fn out_of_range(list: &KeyPath, len: usize, index: usize) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests_support::{TINY_YAML, study, tiny_doc};
+    use super::super::tests_support::{TINY_YAML, format_only, study, tiny_doc};
     use super::*;
     use serde_json::json;
     use std::time::{Duration, Instant};
 
     fn cases(extra: &str) -> Vec<Case> {
-        match expand(&study(extra), 10_000) {
+        match expand(&study(extra), 10_000, format_only) {
             Ok(c) => c,
             Err(e) => panic!("{e}"),
         }
     }
 
     fn error(extra: &str) -> String {
-        match expand(&study(extra), 10_000) {
+        match expand(&study(extra), 10_000, format_only) {
             Ok(_) => panic!("expected an error"),
             Err(e) => e.to_string(),
         }
@@ -628,7 +637,7 @@ mod tests {
         let extra = format!("sweep:\n  speed: [{list}]\n  time.end: [{list}]\n");
         let s = study(&extra);
         let start = Instant::now();
-        let err = expand(&s, 10_000)
+        let err = expand(&s, 10_000, format_only)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
@@ -652,12 +661,5 @@ mod tests {
             err.contains("s.yaml:34:3: speed: speed (m/s) must be"),
             "{err}"
         );
-    }
-
-    #[test]
-    fn case_warnings_are_per_case() {
-        let c = cases("sweep:\n  frequency.points: [1000, 100]\n");
-        assert!(c[0].warnings.is_empty());
-        assert!(c[1].warnings.iter().any(|w| w.contains("too coarse")));
     }
 }

@@ -1,12 +1,15 @@
-//! What the unit tests of the study layer share: a small valid study and
-//! ways to ask about a report.
+//! What the unit tests of the study layer and of the loading step above it
+//! (`case`) share: a small valid study and ways to ask about a report.
 
 use std::path::{Path, PathBuf};
 
-use super::format::StudyDoc;
+use super::format::{MovingForces, StudyDoc};
 use super::load::LoadedStudy;
 use super::parse::parse;
 use super::validate::Report;
+
+/// The model's rules for tests of the study layer alone: none.
+pub fn format_only(_: &StudyDoc, _: &mut Report) {}
 
 /// One paper span, the paper vehicle, a short window.
 pub const TINY_YAML: &str = "\
@@ -49,6 +52,21 @@ pub fn tiny_doc() -> StudyDoc {
         Ok(doc) => doc,
         Err(e) => panic!("TINY_YAML must parse: {e}"),
     }
+}
+
+/// The tiny study turned into an HSLM-A4 moving-force study.
+pub fn moving_force_doc() -> StudyDoc {
+    let mut doc = tiny_doc();
+    doc.vehicle = None;
+    doc.track = None;
+    doc.frequency = None;
+    doc.solver = None;
+    doc.outputs.retain(|o| o.bridge_point.is_some());
+    doc.moving_forces = Some(MovingForces {
+        hslm: Some("A4".into()),
+        axles: None,
+    });
+    doc
 }
 
 /// A study `s.yaml` whose text is TINY_YAML plus `extra` (a sweep block),

@@ -1,5 +1,6 @@
 //! The bridge block: spans, the number of analytic modes, or a modes file
-//! whose entries match its columns and whose shapes fit the spans.
+//! whose entries match its columns. Whether the file's shapes fit the spans
+//! needs the built bridge and is checked in `case::check`.
 
 use super::super::format::{ModesFile, StudyDoc};
 use super::super::keypath::path;
@@ -78,11 +79,11 @@ impl Checker {
                     "`continuous` chooses analytic modes; it cannot go with a modes_file",
                 );
             }
-            self.modes_file(doc, mf);
+            self.modes_file(mf);
         }
     }
 
-    fn modes_file(&mut self, doc: &StudyDoc, mf: &ModesFile) {
+    fn modes_file(&mut self, mf: &ModesFile) {
         for (i, m) in mf.modes.iter().enumerate() {
             let at = |k: &str| path("bridge.modes_file.modes").index(i).key(k);
             self.positive(at("frequency_hz"), m.frequency_hz, "frequency (Hz)");
@@ -98,17 +99,12 @@ impl Checker {
         if mf.modes.is_empty() {
             self.fail(path("bridge.modes_file.modes"), "give at least one mode");
         }
-        let Some(table) = mf
-            .resolved
-            .as_ref()
-            .and_then(|r| modes_file::cached(&r.sha256))
-        else {
+        let Some(table) = modes_file::loaded(mf) else {
             return;
         };
-        let key = path("bridge.modes_file.file");
         if table.columns.len() != mf.modes.len() {
             self.fail(
-                key.clone(),
+                path("bridge.modes_file.file"),
                 format!(
                     "{} has {} mode columns but bridge.modes_file.modes lists {} modes; give one \
                      entry per column",
@@ -117,18 +113,6 @@ impl Checker {
                     mf.modes.len()
                 ),
             );
-            return;
-        }
-        let mut supports = vec![0.0];
-        for s in &doc.bridge.spans {
-            supports.push(supports[supports.len() - 1] + s.length);
-        }
-        if let Err(why) = crate::model::bridge::TabulatedShapes::new(
-            table.x.clone(),
-            table.columns.clone(),
-            &supports,
-        ) {
-            self.fail(key, format!("{}: {why}", mf.file));
         }
     }
 }

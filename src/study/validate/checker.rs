@@ -1,7 +1,9 @@
 //! The checker: what a finding is, the report of one document, and the
 //! order in which the format's rules run over it ([`check`]).
 //!
-//! Each rule is a method of [`Checker`] in the file of its concern.
+//! Each rule is a method of [`Checker`] in the file of its concern; a rule
+//! that needs the built model is not here but in `case::check`, passed in as
+//! [`ModelRules`] by whoever loads a study.
 
 use super::super::format::StudyDoc;
 use super::super::keypath::KeyPath;
@@ -24,6 +26,27 @@ pub struct Report {
     /// Things that are allowed but probably not intended.
     pub warnings: Vec<String>,
 }
+
+impl Report {
+    /// Records a broken rule at `key`.
+    pub fn fail(&mut self, key: KeyPath, message: impl Into<String>) {
+        self.problems.push(Finding {
+            key,
+            message: message.into(),
+        });
+    }
+
+    /// Records something allowed but probably not intended.
+    pub fn warn(&mut self, message: impl Into<String>) {
+        self.warnings.push(message.into());
+    }
+}
+
+/// The rules that need the built model (a vehicle's DOFs, a beam's modes,
+/// the HSLM trains, …), which this layer cannot build. They run on each
+/// document after [`check`], see its findings and add their own; the loading
+/// step above (`case::load`, `case::expand`) passes `case::check::rules`.
+pub type ModelRules = fn(&StudyDoc, &mut Report);
 
 /// Checks every rule of the study format on one document, collecting every
 /// failure so that a user fixes the file in one round.
@@ -51,7 +74,6 @@ pub fn check(doc: &StudyDoc) -> Report {
     c.epsd(doc);
     c.monte_carlo(doc);
     c.checks(doc);
-    c.resolution_warnings(doc);
     c.report
 }
 
@@ -63,14 +85,11 @@ pub(super) struct Checker {
 
 impl Checker {
     pub(super) fn fail(&mut self, key: KeyPath, message: impl Into<String>) {
-        self.report.problems.push(Finding {
-            key,
-            message: message.into(),
-        });
+        self.report.fail(key, message);
     }
 
     pub(super) fn warn(&mut self, message: impl Into<String>) {
-        self.report.warnings.push(message.into());
+        self.report.warn(message);
     }
 
     /// `value` must be finite and > 0.

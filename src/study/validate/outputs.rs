@@ -1,5 +1,6 @@
 //! The outputs: unique names, exactly one target each, bridge points on a
-//! span, and DOFs and wheelsets the vehicle has.
+//! span. Which DOFs and wheelsets exist depends on the built vehicle and is
+//! checked in `case::check`.
 
 use super::super::format::StudyDoc;
 use super::super::keypath::{KeyPath, path};
@@ -12,7 +13,6 @@ impl Checker {
             self.fail(path("outputs"), "the study needs at least one output");
         }
         let spans = doc.bridge.spans.len();
-        let vehicle = crate::case::vehicle(doc).ok().map(|(v, _)| v);
         for (i, out) in doc.outputs.iter().enumerate() {
             let at = path("outputs").index(i);
             self.output_name(&at, &out.name, doc, i);
@@ -41,37 +41,6 @@ impl Checker {
                     );
                 }
             }
-            let Some(vehicle) = &vehicle else { continue };
-            let wheelsets = vehicle.wheelsets.len();
-            if let Some(w) = out.contact_force
-                && !(1..=wheelsets).contains(&(w as usize))
-            {
-                self.fail(
-                    at.key("contact_force"),
-                    format!(
-                        "output `{}`: wheelset {w} does not exist; wheelsets are numbered 1 \
-                         (leading) to {wheelsets}",
-                        out.name
-                    ),
-                );
-            }
-            if let Some(dof) = &out.dof
-                && vehicle.dof_index(dof).is_none()
-            {
-                self.fail(
-                    at.key("dof"),
-                    format!(
-                        "output `{}`: unknown dof `{dof}`; this {} has: {}",
-                        out.name,
-                        if doc.train.is_some() {
-                            "train"
-                        } else {
-                            "vehicle"
-                        },
-                        dof_summary(vehicle)
-                    ),
-                );
-            }
         }
     }
 
@@ -95,19 +64,4 @@ impl Checker {
             );
         }
     }
-}
-
-/// The DOF names of a vehicle for an error message (the first 24 of a long train).
-fn dof_summary(v: &crate::model::Vehicle) -> String {
-    const SHOWN: usize = 24;
-    let names: Vec<&str> = v.dofs.iter().map(|d| d.name.as_str()).collect();
-    if names.len() <= SHOWN {
-        return names.join(", ");
-    }
-    format!(
-        "{}, … ({} in all, up to {})",
-        names[..SHOWN].join(", "),
-        names.len(),
-        names[names.len() - 1]
-    )
 }

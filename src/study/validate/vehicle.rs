@@ -1,6 +1,6 @@
-//! A `vehicle` or `train`: the numbers of each vehicle (masses, inertias,
-//! springs, the axle spacing), then the train's structure as the model
-//! builder judges it.
+//! The numbers of a `vehicle` or of each `train` entry: masses, inertias,
+//! springs and the axle spacing. The train's structure (one kind per entry,
+//! presets, gaps) is the model builder's to judge, in `case::check`.
 
 use super::super::format::{RigidBody, SpringDamper, StudyDoc, Vehicle};
 use super::super::keypath::{KeyPath, path};
@@ -52,13 +52,6 @@ impl Checker {
                 }
                 self.axle_spacing(&at, w.half_bogie_distance, w.half_axle_distance);
             }
-        }
-        // Structure (one of vehicle/train, presets, gaps) once the numbers
-        // are sane: the model builder is the one authority on it.
-        if self.report.problems.is_empty()
-            && let Err(e) = crate::case::vehicle(doc)
-        {
-            self.fail(path(&e.key), e.message);
         }
     }
 

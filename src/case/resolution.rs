@@ -1,63 +1,61 @@
 //! Whether the frequency grid resolves the bridge's resonances: a warning
 //! for each span (or the whole bridge) whose modes in the band are narrower
-//! than the grid spacing, and one when no mode lies in the band at all.
+//! than the grid spacing, and one when no mode lies in the band at all. A
+//! continuous beam's modes come from the built model, hence this file sits
+//! above the study layer.
 
 use std::f64::consts::PI;
 
-use super::super::format::{Spacing, Span, StudyDoc};
-use super::super::number::{format_number as num, round_sig};
-use super::bridge::MAX_MODES_PER_SPAN;
-use super::checker::Checker;
+use crate::model;
+use crate::study::number::{format_number as num, round_sig};
+use crate::study::validate::{MAX_MODES_PER_SPAN, Report};
+use crate::study::{Spacing, Span, StudyDoc};
 
-impl Checker {
-    /// Warns when the frequency grid cannot resolve a bridge resonance in the band.
-    pub(super) fn resolution_warnings(&mut self, doc: &StudyDoc) {
-        let Some(f) = &doc.frequency else { return };
-        let band_ok =
-            f.min_hz.is_finite() && f.max_hz.is_finite() && 0.0 < f.min_hz && f.min_hz < f.max_hz;
-        if !band_ok
-            || f.points < 2
-            || doc.bridge.spans.is_empty()
-            || !self.report.problems.is_empty()
-        {
-            return;
+/// Warns when the frequency grid cannot resolve a bridge resonance in the
+/// band; only for a document that broke no rule, since the modes of a bad
+/// bridge mean nothing.
+pub fn warnings(doc: &StudyDoc, report: &mut Report) {
+    let Some(f) = &doc.frequency else { return };
+    let band_ok =
+        f.min_hz.is_finite() && f.max_hz.is_finite() && 0.0 < f.min_hz && f.min_hz < f.max_hz;
+    if !band_ok || f.points < 2 || doc.bridge.spans.is_empty() || !report.problems.is_empty() {
+        return;
+    }
+    let groups = bridge_modes(doc);
+    let mut any_in_band = false;
+    let mut texts: Vec<(Option<usize>, String)> = Vec::new();
+    for (group, modes) in &groups {
+        let in_band: Vec<(u32, f64, f64)> = modes
+            .iter()
+            .copied()
+            .filter(|(_, fr, _)| fr.is_finite() && (f.min_hz..=f.max_hz).contains(fr))
+            .collect();
+        any_in_band |= !in_band.is_empty();
+        let whose = if group.is_some() {
+            "this span"
+        } else {
+            "the bridge"
+        };
+        if let Some(text) = coarse_grid_text(doc, &in_band, whose) {
+            texts.push((*group, text));
         }
-        let groups = bridge_modes(doc);
-        let mut any_in_band = false;
-        let mut texts: Vec<(Option<usize>, String)> = Vec::new();
-        for (group, modes) in &groups {
-            let in_band: Vec<(u32, f64, f64)> = modes
-                .iter()
-                .copied()
-                .filter(|(_, fr, _)| fr.is_finite() && (f.min_hz..=f.max_hz).contains(fr))
-                .collect();
-            any_in_band |= !in_band.is_empty();
-            let whose = if group.is_some() {
-                "this span"
-            } else {
-                "the bridge"
-            };
-            if let Some(text) = coarse_grid_text(doc, &in_band, whose) {
-                texts.push((*group, text));
-            }
-        }
-        for (spans, text) in group_identical(texts) {
-            self.warn(format!("frequency grid too coarse for {spans}: {text}"));
-        }
-        if !any_in_band {
-            let firsts: Vec<String> = groups
-                .iter()
-                .filter_map(|(_, m)| m.first())
-                .map(|&(_, fr, _)| format!("{} Hz", num(round_sig(fr))))
-                .collect();
-            self.warn(format!(
-                "no bridge mode lies inside the band {}–{} Hz (first modes: {}); the bridge \
-                 response will miss its resonances",
-                num(f.min_hz),
-                num(f.max_hz),
-                firsts.join(", ")
-            ));
-        }
+    }
+    for (spans, text) in group_identical(texts) {
+        report.warn(format!("frequency grid too coarse for {spans}: {text}"));
+    }
+    if !any_in_band {
+        let firsts: Vec<String> = groups
+            .iter()
+            .filter_map(|(_, m)| m.first())
+            .map(|&(_, fr, _)| format!("{} Hz", num(round_sig(fr))))
+            .collect();
+        report.warn(format!(
+            "no bridge mode lies inside the band {}–{} Hz (first modes: {}); the bridge \
+             response will miss its resonances",
+            num(f.min_hz),
+            num(f.max_hz),
+            firsts.join(", ")
+        ));
     }
 }
 
@@ -80,7 +78,7 @@ fn bridge_modes(doc: &StudyDoc) -> Vec<ModeGroup> {
     let n = br.modes_per_span.unwrap_or(1).min(MAX_MODES_PER_SPAN);
     if br.continuous {
         let spans: Vec<_> = br.spans.iter().map(Span::properties).collect();
-        let beam = crate::model::Bridge::continuous(&spans, n as usize * spans.len());
+        let beam = model::Bridge::continuous(&spans, n as usize * spans.len());
         let modes = beam
             .modes
             .iter()

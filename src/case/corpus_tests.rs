@@ -1,6 +1,7 @@
-//! File-based tests: the shipped studies load and expand, and every file of
-//! the bad-study corpus fails with a message that names the file, the key
-//! path and the line.
+//! File-based tests of the loading step: the shipped studies load and
+//! expand, and every file of the bad-study corpus fails with a message that
+//! names the file, the key path and the line — whether the format's rules or
+//! the model's ([`super::check`]) catch it.
 //!
 //! `tests/bad_studies/expected.txt` has one line per corpus file:
 //! `<file>\t<fragment the message must contain>\t<line the message must name, or ->`.
@@ -9,7 +10,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use super::{StudyError, expand, load};
+use super::{expand, load};
+use crate::study::{Method, StudyError};
 
 /// What the caller passes unless the user confirms a huge sweep.
 const MAX_CASES: usize = 10_000;
@@ -200,7 +202,7 @@ fn shipped_studies_match_the_contract_example() {
         same, base,
         "paper-perturbation differs from the paper case beyond the solver"
     );
-    assert_eq!(perturbation.solver().method, super::Method::Perturbation);
+    assert_eq!(perturbation.solver().method, Method::Perturbation);
     assert_eq!(perturbation.solver().order, 2);
 
     let classes = match load(&dir.join("paper-track-classes.yaml")) {
