@@ -5,7 +5,8 @@
 
 use std::sync::Arc;
 
-use super::{NamedOutput, bridge, outputs, system};
+use super::outputs::{NamedOutput, outputs};
+use super::system::{bridge, system};
 use crate::model::{self, System, hslm::HslmTrain};
 use crate::solve::{Schedule, TimeGrid, step_rule};
 use crate::study::{self, StudyDoc};
@@ -93,13 +94,13 @@ impl HistoryCase {
 pub fn axles(mf: &study::MovingForces) -> (Vec<f64>, Vec<f64>) {
     match (&mf.hslm, &mf.axles) {
         (Some(name), _) => {
-            let t = HslmTrain::by_name(name).expect("the HSLM name is validated by study::load");
+            let t = HslmTrain::by_name(name).expect("the HSLM name is validated by case::check");
             let e = t.axle_offsets();
             let p = vec![t.force; e.len()];
             (e, p)
         }
         (None, Some(list)) => list.iter().map(|a| (a.offset, a.load)).unzip(),
-        (None, None) => unreachable!("moving_forces is validated by study::load"),
+        (None, None) => unreachable!("moving_forces is validated by case::check"),
     }
 }
 
@@ -155,8 +156,6 @@ pub fn resolve_history(doc: &StudyDoc) -> HistoryCase {
         schedule,
         outputs,
         profile,
-        run_in: track
-            .run_in
-            .unwrap_or(study::validate::DEFAULT_PROFILE_RUN_IN),
+        run_in: track.run_in.unwrap_or(study::DEFAULT_PROFILE_RUN_IN),
     })
 }

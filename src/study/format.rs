@@ -1,12 +1,14 @@
-//! The study-file format: serde + JSON-Schema types for exactly the YAML in
-//! `docs/design/study-format.md`.
+//! The study-file format: serde + JSON-Schema types for exactly the keys a
+//! study file may hold. These types are the format's definition: the
+//! committed `schemas/study.schema.json` is generated from them
+//! (`vbi-study schema`), and `studies/` holds worked examples.
 //!
 //! Every struct denies unknown keys, so a typo is an error and not a silently
 //! ignored setting. Doc comments on fields become the descriptions in
 //! `schemas/study.schema.json`, which editors show as hover help; keep the
 //! units in them. Physical constraints that a schema can express are added as
 //! `minimum`/`maximum` so editors flag them early, but the authoritative
-//! checks (which collect every problem at once) live in `validate.rs`.
+//! checks (which collect every problem at once) live in `validate/`.
 
 use std::borrow::Cow;
 use std::fmt;
@@ -444,6 +446,9 @@ fn default_safety_factor() -> f64 {
     0.25
 }
 
+/// Default `track.run_in` of a profile study, s.
+pub const DEFAULT_PROFILE_RUN_IN: f64 = 3.0;
+
 /// A track class: a number (FRA) or a name (ISO 8608 letter, SNCF level).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(untagged)]
@@ -722,12 +727,16 @@ pub struct MonteCarlo {
         default = "default_mc_paths",
         skip_serializing_if = "is_default_mc_paths"
     )]
-    #[schemars(range(max = 64))]
+    #[schemars(range(max = MAX_MC_PATHS))]
     pub paths: u32,
 }
 
 /// Contract-free default of `monte_carlo.paths`.
 pub const DEFAULT_MC_PATHS: u32 = 3;
+
+/// Most `monte_carlo.paths`: the kept histories all come from the first
+/// Monte Carlo batch, which the planner sizes to hold them.
+pub const MAX_MC_PATHS: u32 = 64;
 
 fn default_mc_paths() -> u32 {
     DEFAULT_MC_PATHS
@@ -995,7 +1004,7 @@ mod tests {
 
     #[test]
     fn epsd_every_defaults_follow_the_contract() {
-        let mut doc = crate::study::load::tests_support::tiny_doc();
+        let mut doc = crate::study::tests_support::tiny_doc();
         doc.epsd = None;
         doc.time.step = 0.001;
         assert_eq!(doc.epsd_every(), 0.01);

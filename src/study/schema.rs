@@ -11,6 +11,7 @@ use serde_json::Value;
 
 use super::format::StudyDoc;
 use super::keypath::{KeyPath, Seg};
+use super::number::format_number;
 
 /// Title written into the schema (editors show it).
 const TITLE: &str = "vbi-study study file";
@@ -224,7 +225,7 @@ impl SchemaNode {
         let high = get("maximum")
             .map(|m| (m, false))
             .or_else(|| get("exclusiveMaximum").map(|m| (m, true)));
-        let num = super::format_number;
+        let num = format_number;
         match (low, high) {
             (Some((lo, false)), Some((hi, false))) => format!(" from {} to {}", num(lo), num(hi)),
             (Some((lo, lx)), Some((hi, hx))) => format!(
@@ -308,7 +309,7 @@ mod tests {
             "one of `exact`, `perturbation`"
         );
         assert!(node("monte_carlo").optional);
-        // Optional in the schema: only spectral studies need it (validate.rs).
+        // Optional in the schema: only spectral studies need it (validate/analysis.rs).
         assert!(node("solver").optional);
         assert!(!node("time").optional);
         assert_eq!(node("monte_carlo.samples").expected(), "a whole number ≥ 2");

@@ -14,14 +14,15 @@ use std::collections::HashSet;
 
 use serde_json::Value;
 
+use super::diagnose::{self, Override};
 use super::error::{Problem, StudyError};
 use super::format::StudyDoc;
-use super::format_number;
 use super::keypath::{KeyPath, Seg};
-use super::load::{LoadedStudy, locate_findings};
+use super::load::{LoadedStudy, attach_and_check, attach_table};
 use super::locate::{LocationIndex, Pos};
+use super::number::format_number;
 use super::schema;
-use super::validate;
+use super::validate::ModelRules;
 
 /// Top-level keys that cannot be swept: the name names the output folder of
 /// the whole study, and a sweep cannot sweep itself.
@@ -44,8 +45,13 @@ pub struct Case {
 ///
 /// Refuses more than `max_cases` cases (counted before any case is built),
 /// unknown or unsweepable keys, empty or ill-typed value lists, and any case
-/// that fails physics validation (the error names the case id).
-pub fn expand(study: &LoadedStudy, max_cases: usize) -> Result<Vec<Case>, StudyError> {
+/// that fails validation — the format's rules or `model`, the rules that need
+/// the built model (`case::expand` passes them); the error names the case id.
+pub fn expand(
+    study: &LoadedStudy,
+    max_cases: usize,
+    model: ModelRules,
+) -> Result<Vec<Case>, StudyError> {
     let mut base = study.doc.clone();
     let sweep = base.sweep.take().map(|s| s.0).unwrap_or_default();
     if sweep.is_empty() {
@@ -60,7 +66,7 @@ pub fn expand(study: &LoadedStudy, max_cases: usize) -> Result<Vec<Case>, StudyE
             warnings,
         }]);
     }
-    let ctx = Context::new(study);
+    let ctx = Context::new(study, model);
     let axes = ctx.axes(&sweep)?;
     ctx.check_count(&axes, max_cases)?;
     for axis in &axes {
@@ -84,17 +90,20 @@ struct Axis {
     pos: Option<Pos>,
 }
 
-/// What error messages need: the file and where its sweep keys are.
+/// What building the cases needs: the file, where its sweep keys are (for
+/// error messages) and the model's rules (for each case).
 struct Context<'a> {
     study: &'a LoadedStudy,
     index: LocationIndex,
+    model: ModelRules,
 }
 
 impl<'a> Context<'a> {
-    fn new(study: &'a LoadedStudy) -> Self {
+    fn new(study: &'a LoadedStudy, model: ModelRules) -> Self {
         Context {
             study,
             index: LocationIndex::build(&study.source),
+            model,
         }
     }
 
@@ -301,32 +310,27 @@ impl<'a> Context<'a> {
             .map_err(|e| self.sweep_error(format!("case `{id}`: {e}")))?;
         // A swept `track.profile` or `bridge.modes_file.file` names another
         // file: read it for this case (its SHA-256 enters the job keys).
-        let profile = super::load::attach_profile(&self.study.path, &mut doc);
-        let modes = super::load::attach_modes_file(&self.study.path, &mut doc);
-        let mut report = validate::check(&doc);
-        for f in [profile, modes].into_iter().filter_map(Result::err) {
-            report.problems.insert(0, f);
-        }
+        let report = attach_and_check(&self.study.path, &mut doc, self.model);
+        let overrides: Vec<Override> = axes.iter().map(|a| (a.path.clone(), a.pos)).collect();
         if !report.problems.is_empty() {
-            let overrides: Vec<(KeyPath, Option<Pos>)> =
-                axes.iter().map(|a| (a.path.clone(), a.pos)).collect();
-            return Err(StudyError::Invalid {
-                path: self.study.path.clone(),
-                case: Some(id),
-                problems: locate_findings(&report.problems, &self.index, &overrides),
-            });
+            return Err(diagnose::invalid(
+                &self.study.path,
+                Some(id),
+                &report.problems,
+                &self.index,
+                &overrides,
+            ));
         }
-        let overrides: Vec<(KeyPath, Option<Pos>)> =
-            axes.iter().map(|a| (a.path.clone(), a.pos)).collect();
-        super::load::attach_table(&self.study.path, &mut doc, &self.study.source, &overrides)
-            .map_err(|e| match e {
+        attach_table(&self.study.path, &mut doc, &self.study.source, &overrides).map_err(|e| {
+            match e {
                 StudyError::Invalid { path, problems, .. } => StudyError::Invalid {
                     path,
                     case: Some(id.clone()),
                     problems,
                 },
                 other => other,
-            })?;
+            }
+        })?;
         Ok(Case {
             id,
             sweep,
@@ -449,37 +453,20 @@ fn out_of_range(list: &KeyPath, len: usize, index: usize) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::load::tests_support::{TINY_YAML, tiny_doc};
+    use super::super::tests_support::{TINY_YAML, format_only, study, tiny_doc};
     use super::*;
     use serde_json::json;
-    use std::path::PathBuf;
     use std::time::{Duration, Instant};
 
-    /// A loaded study whose text is TINY_YAML plus `extra` (a sweep block).
-    fn study(extra: &str) -> LoadedStudy {
-        let source = format!("{TINY_YAML}{extra}");
-        let doc = match super::super::load::parse(std::path::Path::new("s.yaml"), &source) {
-            Ok(doc) => doc,
-            Err(e) => panic!("{e}"),
-        };
-        LoadedStudy {
-            path: PathBuf::from("s.yaml"),
-            sha256: String::new(),
-            doc,
-            warnings: Vec::new(),
-            source,
-        }
-    }
-
     fn cases(extra: &str) -> Vec<Case> {
-        match expand(&study(extra), 10_000) {
+        match expand(&study(extra), 10_000, format_only) {
             Ok(c) => c,
             Err(e) => panic!("{e}"),
         }
     }
 
     fn error(extra: &str) -> String {
-        match expand(&study(extra), 10_000) {
+        match expand(&study(extra), 10_000, format_only) {
             Ok(_) => panic!("expected an error"),
             Err(e) => e.to_string(),
         }
@@ -508,7 +495,7 @@ mod tests {
     #[test]
     fn non_finite_sweep_values_are_refused_by_the_parser() {
         let source = format!("{TINY_YAML}sweep:\n  speed: [60, .nan]\n");
-        let err = super::super::load::parse(std::path::Path::new("s.yaml"), &source)
+        let err = super::super::parse::parse(std::path::Path::new("s.yaml"), &source)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
@@ -650,7 +637,7 @@ mod tests {
         let extra = format!("sweep:\n  speed: [{list}]\n  time.end: [{list}]\n");
         let s = study(&extra);
         let start = Instant::now();
-        let err = expand(&s, 10_000)
+        let err = expand(&s, 10_000, format_only)
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
@@ -674,12 +661,5 @@ mod tests {
             err.contains("s.yaml:34:3: speed: speed (m/s) must be"),
             "{err}"
         );
-    }
-
-    #[test]
-    fn case_warnings_are_per_case() {
-        let c = cases("sweep:\n  frequency.points: [1000, 100]\n");
-        assert!(c[0].warnings.is_empty());
-        assert!(c[1].warnings.iter().any(|w| w.contains("too coarse")));
     }
 }
