@@ -128,8 +128,8 @@ fn job_results(out: &Path) -> Vec<(String, String, Option<u64>, String)> {
 /// and Monte Carlo jobs).
 #[test]
 fn the_pinned_case_runs_through_step_maps() {
-    let study = vbi_study::study::load(&study()).unwrap();
-    let cases = vbi_study::study::expand(&study, 10).unwrap();
+    let study = vbi_study::case::load(&study()).unwrap();
+    let cases = vbi_study::case::expand(&study, 10).unwrap();
     assert_eq!(cases.len(), 2);
     for case in &cases {
         let r = vbi_study::case::resolve(&case.doc);

@@ -137,10 +137,10 @@ impl Phase {
         self.move_to(t, t - self.at);
     }
 
-    /// `e^{jω_j t}` of frequency `j`.
+    /// `e^{jω_j t}` of the first `f` frequencies, real and imaginary parts.
     #[inline(always)]
-    pub fn z(&self, j: usize) -> Complex64 {
-        self.z.at(j)
+    fn parts(&self, f: usize) -> (&[f64], &[f64]) {
+        (&self.z.re[..f], &self.z.im[..f])
     }
 }
 
@@ -400,13 +400,14 @@ impl HarmonicInput {
     pub fn write(&self, phase: &Phase, rho: Option<&[Complex64]>, x: &mut [f64], stride: usize) {
         let (f, w) = (self.freqs(), self.wheels());
         let lanes = 2 * f;
+        let (zr, zi) = phase.parts(f);
         for i in 0..w {
             let base = &self.base[i * f..][..f];
             match rho {
                 None => {
                     let row = &mut x[i * stride..][..lanes];
                     for j in 0..f {
-                        let p = base[j] * phase.z(j);
+                        let p = base[j] * Complex64::new(zr[j], zi[j]);
                         row[j] = p.re;
                         row[f + j] = p.im;
                     }
@@ -415,7 +416,7 @@ impl HarmonicInput {
                     for (k, rho) in rho.chunks_exact(f).enumerate() {
                         let row = &mut x[(k * w + i) * stride..][..lanes];
                         for j in 0..f {
-                            let p = base[j] * phase.z(j) * rho[j];
+                            let p = base[j] * Complex64::new(zr[j], zi[j]) * rho[j];
                             row[j] = p.re;
                             row[f + j] = p.im;
                         }
