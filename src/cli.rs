@@ -9,7 +9,6 @@ use crate::plan::{self, JobKind};
 use crate::run::shard::Stage;
 use crate::run::{self, RunOptions};
 use crate::store::checkpoint::JobState;
-use crate::store::sha256_hex;
 use crate::study;
 
 /// Non-stationary random vibration of a train crossing a bridge.
@@ -174,7 +173,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Slurm(a) => cmd_slurm(a),
         Command::Validate(a) => cmd_validate(a),
         Command::Plan(a) => cmd_plan(a),
-        Command::Status { dir } => cmd_status(&dir),
+        Command::Status { dir } => crate::store::status::show(&dir),
         Command::Compare { dir, times } => cmd_compare(&dir, times),
         Command::Plot { dir, format, times } => cmd_plot(&dir, &format, times),
         Command::Report { dir } => {
@@ -575,81 +574,6 @@ fn cmd_plan(a: StudyArgs) -> Result<()> {
                 }
                 i = k;
             }
-        }
-    }
-    Ok(())
-}
-
-fn cmd_status(dir: &Path) -> Result<()> {
-    if !dir.is_dir() {
-        return Err(Error::Usage(format!(
-            "{} is not an output folder (run `vbi-study run STUDY --out {}` first)",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    let reader = run::reader_of(dir);
-    let records = reader.records();
-    let corrupt: Vec<String> = records
-        .iter()
-        .filter_map(|r| match reader.state(&r.key) {
-            JobState::Corrupt(why) => Some(format!("{} job {}: {why}", r.kind, r.labels)),
-            _ => None,
-        })
-        .collect();
-    println!(
-        "{}: {} finished job(s) on record, {} corrupt",
-        dir.display(),
-        records.len(),
-        corrupt.len()
-    );
-    for c in &corrupt {
-        println!("  corrupt (will be recomputed by the next run): {c}");
-    }
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| Error::io(format!("reading {}", dir.display()), e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("manifest.json").is_file())
-        .collect();
-    entries.sort();
-    for study_dir in entries {
-        let path = study_dir.join("manifest.json");
-        let text = std::fs::read(&path)
-            .map_err(|e| Error::io(format!("reading {}", path.display()), e))?;
-        let m: serde_json::Value = serde_json::from_slice(&text).map_err(|e| Error::Corrupt {
-            path: path.clone(),
-            message: format!("not a valid manifest ({e})"),
-        })?;
-        let cases = m["cases"].as_array().cloned().unwrap_or_default();
-        println!(
-            "\nstudy {} — {} case(s), finished {} by vbi-study {}",
-            m["study"]["name"].as_str().unwrap_or("?"),
-            cases.len(),
-            m["run"]["finished"].as_str().unwrap_or("?"),
-            m["program"]["version"].as_str().unwrap_or("?")
-        );
-        for c in &cases {
-            let mut states = Vec::new();
-            for f in c["files"].as_array().into_iter().flatten() {
-                let rel = f["path"].as_str().unwrap_or("");
-                let state = match std::fs::read(study_dir.join(rel)) {
-                    Err(_) => "MISSING",
-                    Ok(b) if sha256_hex(&b) != f["sha256"].as_str().unwrap_or("") => "MODIFIED",
-                    Ok(_) => "ok",
-                };
-                states.push(format!("{} {state}", rel.rsplit('/').next().unwrap_or(rel)));
-            }
-            let warn = c["warnings"].as_array().map_or(0, |w| w.len());
-            println!(
-                "  {}: {}{}",
-                c["id"].as_str().unwrap_or("?"),
-                states.join(", "),
-                if warn > 0 {
-                    format!(" ({warn} warning(s))")
-                } else {
-                    String::new()
-                }
-            );
         }
     }
     Ok(())

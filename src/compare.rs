@@ -8,7 +8,7 @@ use statrs::distribution::{ChiSquared, ContinuousCDF, StudentsT};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::store::parquet;
+use crate::store::{manifest, parquet};
 
 /// Confidence level of the intervals.
 pub const CONFIDENCE: f64 = 0.99;
@@ -206,29 +206,19 @@ pub fn compare_case(study: &str, dir: &Path, times: usize) -> Result<CaseCompari
 
 /// Every case of every study under `dir` that has Monte Carlo results.
 pub fn case_dirs(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
-    let read = |d: &Path| -> Result<Vec<PathBuf>> {
-        let mut v: Vec<PathBuf> = std::fs::read_dir(d)
-            .map_err(|e| Error::io(format!("reading {}", d.display()), e))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_dir())
-            .collect();
-        v.sort();
-        Ok(v)
-    };
     let mut out = Vec::new();
-    for study in read(dir)? {
-        if !study.join("manifest.json").is_file() {
-            continue;
-        }
+    for study in manifest::study_dirs(dir)? {
         let name = study
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        for case in read(&study)? {
-            if case.join("mc.parquet").is_file() && case.join("moments.parquet").is_file() {
-                out.push((name.clone(), case));
-            }
-        }
+        let mut cases: Vec<PathBuf> = std::fs::read_dir(&study)
+            .map_err(|e| Error::io(format!("reading {}", study.display()), e))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join("mc.parquet").is_file() && p.join("moments.parquet").is_file())
+            .collect();
+        cases.sort();
+        out.extend(cases.into_iter().map(|c| (name.clone(), c)));
     }
     Ok(out)
 }

@@ -5,11 +5,14 @@
 //! files, nothing re-solved.
 
 use base64::Engine;
+use serde::Serialize;
+use serde_json::Value;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
 use crate::plot::{self, CaseData, Figure};
+use crate::store::manifest::{BandInfo, CaseInfo, JobStatus, Manifest};
 use crate::store::parquet;
 
 fn esc(s: &str) -> String {
@@ -19,10 +22,12 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-fn num(v: &serde_json::Value) -> String {
-    match v {
-        serde_json::Value::String(s) => esc(s),
-        serde_json::Value::Null => "–".into(),
+/// A value as JSON writes it (a string without quotes), escaped; `–` for
+/// none (and for a non-finite number, which the manifest holds as `null`).
+fn num(v: impl Serialize) -> String {
+    match serde_json::to_value(v).unwrap_or_default() {
+        Value::String(s) => esc(&s),
+        Value::Null => "–".into(),
         other => esc(&other.to_string()),
     }
 }
@@ -95,9 +100,9 @@ fn checks_table(study_dir: &Path, case: &str, out: &mut String) -> Result<()> {
 
 /// The HTML of one study folder.
 pub fn study_html(study_dir: &Path) -> Result<String> {
-    let m = plot::manifest(study_dir)?;
-    let cases: Vec<CaseData> = plot::load_study(study_dir)?;
-    let name = m["study"]["name"].as_str().unwrap_or("?");
+    let m = Manifest::read(study_dir)?;
+    let cases: Vec<CaseData> = plot::load_study(study_dir, &m)?;
+    let name = &m.study.name;
     let mut h = String::new();
     let _ = write!(
         h,
@@ -105,21 +110,21 @@ pub fn study_html(study_dir: &Path) -> Result<String> {
         esc(name),
         esc(name)
     );
-    let first = m["cases"].get(0);
-    if let Some(d) = first.and_then(|c| c["parameters"]["description"].as_str()) {
+    let first = m.cases.first();
+    if let Some(d) = first.and_then(|c| c.parameters["description"].as_str()) {
         let _ = writeln!(h, "<p>{}</p>", esc(d));
     }
     let _ = writeln!(
         h,
         "<p>{} case(s); study file <code>{}</code> (SHA-256 <code>{}</code>); run finished {} by {} {} (commit <code>{}</code>) on {} thread(s).</p>",
         cases.len(),
-        num(&m["study"]["path"]),
-        num(&m["study"]["sha256"]),
-        num(&m["run"]["finished"]),
-        num(&m["program"]["name"]),
-        num(&m["program"]["version"]),
-        num(&m["program"]["commit"]),
-        num(&m["run"]["threads"])
+        num(&m.study.path),
+        num(&m.study.sha256),
+        num(&m.run.finished),
+        num(&m.program.name),
+        num(&m.program.version),
+        num(&m.program.commit),
+        num(m.run.threads)
     );
 
     // Checks of every case first: the answer a reader looks for.
@@ -146,133 +151,141 @@ pub fn study_html(study_dir: &Path) -> Result<String> {
         }
     }
 
+    for (c, info) in cases.iter().zip(&m.cases) {
+        case_section(c, info, &mut h)?;
+    }
+    h.push_str("</body></html>\n");
+    Ok(h)
+}
+
+/// The section of one case: parameters, solver, warnings, figures, files, jobs.
+fn case_section(c: &CaseData, info: &CaseInfo, h: &mut String) -> Result<()> {
+    let _ = writeln!(h, "<h2>Case <code>{}</code></h2>", esc(&c.case));
+    let p = &info.parameters;
+    let _ = writeln!(
+        h,
+        "<table><tr><th class=l>speed (m/s)</th><th class=l>track</th><th class=l>band (Hz)</th><th class=l>window (s)</th><th class=l>spans</th><th class=l>κ</th></tr><tr><td class=l>{}</td><td class=l>FRA class {}, k = {}</td><td class=l>{}–{}, {} points ({})</td><td class=l>0–{}, step {}</td><td class=l>{} × {} m, {} modes each</td><td class=l>{}</td></tr></table>",
+        num(&p["speed"]),
+        num(&p["track"]["class"]),
+        num(&p["track"]["safety_factor"]),
+        num(&p["frequency"]["min_hz"]),
+        num(&p["frequency"]["max_hz"]),
+        num(&p["frequency"]["points"]),
+        num(&p["frequency"]["spacing"]),
+        num(&p["time"]["end"]),
+        num(&p["time"]["step"]),
+        p["bridge"]["spans"].as_array().map_or(0, |a| a.len()),
+        num(&p["bridge"]["spans"][0]["length"]),
+        num(&p["bridge"]["modes_per_span"]),
+        num(&p["bounds_sigma"]),
+    );
+    let _ = writeln!(
+        h,
+        "<details><summary>all resolved parameters</summary><pre>{}</pre></details>",
+        esc(&serde_json::to_string_pretty(p).unwrap_or_default())
+    );
+    solver_section(info, h);
+    if !info.warnings.is_empty() {
+        h.push_str("<h3>Warnings and notes</h3><ul>\n");
+        for w in &info.warnings {
+            let _ = writeln!(h, "<li>{}</li>", num(w));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str("<h3>Figures</h3>\n");
     let opts = plot::Options {
         formats: vec![plot::Format::Png],
         times: Vec::new(),
     };
-    for (ci, c) in cases.iter().enumerate() {
-        let info = &m["cases"][ci];
-        let _ = writeln!(h, "<h2>Case <code>{}</code></h2>", esc(&c.case));
-        let p = &info["parameters"];
+    for (n, f) in plot::case_figures(c, &opts) {
+        // The slices repeat what the map shows; keep the page short.
+        if n.ends_with("_epsd_slices") {
+            continue;
+        }
+        h.push_str(&img(&f, &format!("{}/{n}", c.case))?);
+    }
+    h.push_str("<h3>Files</h3><table><tr><th class=l>file</th><th>rows</th><th>bytes</th><th class=l>SHA-256</th></tr>\n");
+    for f in &info.files {
         let _ = writeln!(
             h,
-            "<table><tr><th class=l>speed (m/s)</th><th class=l>track</th><th class=l>band (Hz)</th><th class=l>window (s)</th><th class=l>spans</th><th class=l>κ</th></tr><tr><td class=l>{}</td><td class=l>FRA class {}, k = {}</td><td class=l>{}–{}, {} points ({})</td><td class=l>0–{}, step {}</td><td class=l>{} × {} m, {} modes each</td><td class=l>{}</td></tr></table>",
-            num(&p["speed"]),
-            num(&p["track"]["class"]),
-            num(&p["track"]["safety_factor"]),
-            num(&p["frequency"]["min_hz"]),
-            num(&p["frequency"]["max_hz"]),
-            num(&p["frequency"]["points"]),
-            num(&p["frequency"]["spacing"]),
-            num(&p["time"]["end"]),
-            num(&p["time"]["step"]),
-            p["bridge"]["spans"].as_array().map_or(0, |a| a.len()),
-            num(&p["bridge"]["spans"][0]["length"]),
-            num(&p["bridge"]["modes_per_span"]),
-            num(&p["bounds_sigma"]),
-        );
-        let _ = writeln!(
-            h,
-            "<details><summary>all resolved parameters</summary><pre>{}</pre></details>",
-            esc(&serde_json::to_string_pretty(p).unwrap_or_default())
-        );
-        let s = &info["solver"];
-        let bands = s["convergence"].as_array().cloned().unwrap_or_default();
-        let diverging = bands
-            .iter()
-            .filter(|b| b["diverging"].as_bool() == Some(true))
-            .count();
-        let _ = writeln!(
-            h,
-            "<h3>Solver</h3><p>{} {}; {} substeps per output step (internal step {} s); {}.{}</p>",
-            num(&s["method"]),
-            if s["order"].is_null() {
-                String::new()
-            } else {
-                format!("order {}", num(&s["order"]))
-            },
-            num(&s["substeps"]),
-            num(&s["internal_step_s"]),
-            num(&s["integrator"]),
-            if bands.is_empty() {
-                String::new()
-            } else {
-                let every = match s["convergence_every_s"].as_f64() {
-                    Some(e) => format!("; maxima over the output times {e} s apart"),
-                    None => String::new(),
-                };
-                format!(
-                    " Perturbation convergence: {} of {} (output, band) pairs diverge (max|o_k|/max|o_0| grows with k{every}).",
-                    diverging,
-                    bands.len()
-                )
-            }
-        );
-        if !bands.is_empty() {
-            h.push_str("<table><tr><th class=l>output</th><th>band (Hz)</th><th class=l>max|o_k|/max|o_0|, k = 1…</th><th class=l>diverging</th></tr>\n");
-            for b in &bands {
-                let ratios: Vec<String> = b["ratios"]
-                    .as_array()
-                    .into_iter()
-                    .flatten()
-                    .map(|r| format!("{:.3}", r.as_f64().unwrap_or(f64::NAN)))
-                    .collect();
-                let _ = writeln!(
-                    h,
-                    "<tr><td class=l>{}</td><td>{:.2}–{:.2}</td><td class=l>{}</td><td class=l>{}</td></tr>",
-                    num(&b["output"]),
-                    b["lo_hz"].as_f64().unwrap_or(f64::NAN),
-                    b["hi_hz"].as_f64().unwrap_or(f64::NAN),
-                    ratios.join(", "),
-                    if b["diverging"].as_bool() == Some(true) {
-                        "yes"
-                    } else {
-                        "no"
-                    }
-                );
-            }
-            h.push_str("</table>\n");
-        }
-        let warnings = info["warnings"].as_array().cloned().unwrap_or_default();
-        if !warnings.is_empty() {
-            h.push_str("<h3>Warnings and notes</h3><ul>\n");
-            for w in &warnings {
-                let _ = writeln!(h, "<li>{}</li>", num(w));
-            }
-            h.push_str("</ul>\n");
-        }
-        h.push_str("<h3>Figures</h3>\n");
-        for (n, f) in plot::case_figures(c, &opts) {
-            // The slices repeat what the map shows; keep the page short.
-            if n.ends_with("_epsd_slices") {
-                continue;
-            }
-            h.push_str(&img(&f, &format!("{}/{n}", c.case))?);
-        }
-        h.push_str("<h3>Files</h3><table><tr><th class=l>file</th><th>rows</th><th>bytes</th><th class=l>SHA-256</th></tr>\n");
-        for f in info["files"].as_array().into_iter().flatten() {
-            let _ = writeln!(
-                h,
-                "<tr><td class=l>{}</td><td>{}</td><td>{}</td><td class=l><code>{}</code></td></tr>",
-                num(&f["path"]),
-                num(&f["rows"]),
-                num(&f["bytes"]),
-                num(&f["sha256"])
-            );
-        }
-        h.push_str("</table>\n");
-        let jobs = info["jobs"].as_array().cloned().unwrap_or_default();
-        let secs: f64 = jobs.iter().filter_map(|j| j["seconds"].as_f64()).sum();
-        let _ = writeln!(
-            h,
-            "<p>{} jobs, {:.2} s of compute in total ({} computed in the last run, the rest reused).</p>",
-            jobs.len(),
-            secs,
-            jobs.iter().filter(|j| j["status"] == "computed").count()
+            "<tr><td class=l>{}</td><td>{}</td><td>{}</td><td class=l><code>{}</code></td></tr>",
+            num(&f.path),
+            num(f.rows),
+            num(f.bytes),
+            num(&f.sha256)
         );
     }
-    h.push_str("</body></html>\n");
-    Ok(h)
+    h.push_str("</table>\n");
+    // Non-finite timings (written as null) are left out of the sum.
+    let secs: f64 = info
+        .jobs
+        .iter()
+        .map(|j| j.seconds)
+        .filter(|s| s.is_finite())
+        .sum();
+    let _ = writeln!(
+        h,
+        "<p>{} jobs, {:.2} s of compute in total ({} computed in the last run, the rest reused).</p>",
+        info.jobs.len(),
+        secs,
+        info.jobs
+            .iter()
+            .filter(|j| j.status == JobStatus::Computed)
+            .count()
+    );
+    Ok(())
+}
+
+/// The solver paragraph of a case, with its convergence table.
+fn solver_section(info: &CaseInfo, h: &mut String) {
+    let s = &info.solver;
+    let bands = &s.convergence;
+    let diverging = bands.iter().filter(|b| b.diverging).count();
+    let _ = writeln!(
+        h,
+        "<h3>Solver</h3><p>{} {}; {} substeps per output step (internal step {} s); {}.{}</p>",
+        num(&s.method),
+        match s.order {
+            None => String::new(),
+            Some(order) => format!("order {}", num(order)),
+        },
+        num(s.substeps),
+        num(s.internal_step_s),
+        num(&s.integrator),
+        if bands.is_empty() {
+            String::new()
+        } else {
+            let every = match s.convergence_every_s {
+                Some(e) => format!("; maxima over the output times {e} s apart"),
+                None => String::new(),
+            };
+            format!(
+                " Perturbation convergence: {} of {} (output, band) pairs diverge (max|o_k|/max|o_0| grows with k{every}).",
+                diverging,
+                bands.len()
+            )
+        }
+    );
+    if !bands.is_empty() {
+        h.push_str("<table><tr><th class=l>output</th><th>band (Hz)</th><th class=l>max|o_k|/max|o_0|, k = 1…</th><th class=l>diverging</th></tr>\n");
+        for b in bands {
+            band_row(b, h);
+        }
+        h.push_str("</table>\n");
+    }
+}
+
+fn band_row(b: &BandInfo, h: &mut String) {
+    let ratios: Vec<String> = b.ratios.iter().map(|r| format!("{r:.3}")).collect();
+    let _ = writeln!(
+        h,
+        "<tr><td class=l>{}</td><td>{:.2}–{:.2}</td><td class=l>{}</td><td class=l>{}</td></tr>",
+        num(&b.output),
+        b.lo_hz,
+        b.hi_hz,
+        ratios.join(", "),
+        if b.diverging { "yes" } else { "no" }
+    );
 }
 
 /// Writes `DIR/<study>/report.html` for every study; returns the paths.

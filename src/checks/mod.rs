@@ -12,11 +12,12 @@
 
 pub mod exceedance;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal};
 use std::path::Path;
 
 use crate::error::Result;
+use crate::store::float::{f64_or_nan, pair_or_nan};
 use crate::store::parquet::{self, Column, ReadTable, Table};
 use crate::study::StudyDoc;
 use crate::study::format::Checks;
@@ -27,7 +28,7 @@ use exceedance::{Barrier, State, first_passage_probability};
 pub const MC_CONFIDENCE: f64 = 0.99;
 
 /// The kinds of check.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Kind {
     DeckAcceleration,
@@ -53,25 +54,33 @@ impl Kind {
     }
 }
 
-/// One check of one output.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One check of one output (a row of `checks.parquet` and of the manifest;
+/// NaN is written to the manifest as `null`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckRow {
     pub check: Kind,
     pub output: String,
+    #[serde(deserialize_with = "f64_or_nan")]
     pub limit: f64,
     /// Largest `|μ| + κσ` (accelerations) or `(P − μ_F + κσ_F)/P` (unloading).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub worst: f64,
     /// When `worst` happens, s.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub t_worst: f64,
     /// `limit − worst`.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub margin: f64,
     pub passed: bool,
     /// Probability of exceeding the limit at least once in the window.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub p_exceed: f64,
     /// Static wheel load P, N (unloading only, else NaN).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub static_load: f64,
     /// Monte Carlo: fraction of samples that exceeded the limit, and its interval.
     pub mc_p_exceed: Option<f64>,
+    #[serde(deserialize_with = "pair_or_nan")]
     pub mc_interval: Option<(f64, f64)>,
     pub mc_samples: Option<usize>,
 }

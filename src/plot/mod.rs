@@ -17,7 +17,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 use crate::error::{Error, Result};
+use crate::store::manifest::{self, Manifest};
 use crate::store::parquet::{self, ReadTable};
+use crate::store::{Staging, layout};
 use draw::{Band, HeatMap, Line, LineChart};
 
 /// Figure size in pixels (PNG) or user units (SVG).
@@ -133,7 +135,8 @@ fn optional(path: &Path) -> Result<Option<ReadTable>> {
     }
 }
 
-/// The study folders of an output folder (those with a manifest).
+/// The study folders of an output folder (those with a manifest); an
+/// error when there are none.
 pub fn study_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     if !dir.is_dir() {
         return Err(Error::Usage(format!(
@@ -142,12 +145,7 @@ pub fn study_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
             dir.display()
         )));
     }
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| Error::io(format!("reading {}", dir.display()), e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("manifest.json").is_file())
-        .collect();
-    v.sort();
+    let v = manifest::study_dirs(dir)?;
     if v.is_empty() {
         return Err(Error::Usage(format!(
             "{} holds no study results (no <study>/manifest.json); run `vbi-study run STUDY --out {}` first",
@@ -158,25 +156,11 @@ pub fn study_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(v)
 }
 
-/// A study's manifest.
-pub fn manifest(study_dir: &Path) -> Result<serde_json::Value> {
-    let path = study_dir.join("manifest.json");
-    let text =
-        std::fs::read(&path).map_err(|e| Error::io(format!("reading {}", path.display()), e))?;
-    serde_json::from_slice(&text).map_err(|e| Error::Corrupt {
-        path: path.clone(),
-        message: format!("not a valid manifest ({e})"),
-    })
-}
-
-/// Reads every case of a study folder, in manifest order.
-pub fn load_study(study_dir: &Path) -> Result<Vec<CaseData>> {
-    let m = manifest(study_dir)?;
-    let study = m["study"]["name"].as_str().unwrap_or("?").to_string();
+/// Reads every case of the study in `study_dir` (manifest `m`), in manifest order.
+pub fn load_study(study_dir: &Path, m: &Manifest) -> Result<Vec<CaseData>> {
     let mut out = Vec::new();
-    for c in m["cases"].as_array().into_iter().flatten() {
-        let id = c["id"].as_str().unwrap_or("base").to_string();
-        let dir = study_dir.join(&id);
+    for c in &m.cases {
+        let dir = study_dir.join(&c.id);
         let moments = parquet::read(&dir.join("moments.parquet"))?;
         let epsd = parquet::read(&dir.join("epsd.parquet"))?;
         let units: HashMap<String, String> = moments
@@ -196,9 +180,9 @@ pub fn load_study(study_dir: &Path) -> Result<Vec<CaseData>> {
             }
         }
         out.push(CaseData {
-            study: study.clone(),
-            case: id,
-            sweep: c["sweep"].as_object().cloned().unwrap_or_default(),
+            study: m.study.name.clone(),
+            case: c.id.clone(),
+            sweep: c.sweep.clone(),
             mc: optional(&dir.join("mc.parquet"))?,
             paths: optional(&dir.join("mc_paths.parquet"))?,
             moments,
@@ -588,7 +572,7 @@ pub fn plot_dir(dir: &Path, opts: &Options) -> Result<Vec<PathBuf>> {
     let staging = private_staging(dir)?;
     let mut written = Vec::new();
     for sd in studies {
-        let cases = load_study(&sd)?;
+        let cases = load_study(&sd, &Manifest::read(&sd)?)?;
         for (rel, fig) in study_figures(&cases, opts) {
             for f in &opts.formats {
                 let path = sd.join(format!("{rel}.{}", f.ext()));
@@ -607,14 +591,13 @@ pub fn plot_dir(dir: &Path, opts: &Options) -> Result<Vec<PathBuf>> {
 }
 
 fn staging_dir(dir: &Path) -> PathBuf {
-    dir.join(".vbi")
-        .join(format!("staging-{}", std::process::id()))
+    layout::vbi(dir).join(format!("staging-{}", std::process::id()))
 }
 
 /// A staging folder of this process only, so that `plot` and `report`
 /// never clear the one a concurrent `run` uses.
-pub fn private_staging(dir: &Path) -> Result<crate::store::Staging> {
-    crate::store::Staging::new(staging_dir(dir))
+pub fn private_staging(dir: &Path) -> Result<Staging> {
+    Staging::new(staging_dir(dir))
 }
 
 /// Removes the folder of [`private_staging`].

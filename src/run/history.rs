@@ -211,7 +211,7 @@ pub fn solver_info(h: &HistoryCase) -> crate::store::manifest::SolverInfo {
         } else {
             grid.step / substeps as f64
         },
-        integrator,
+        integrator: integrator.into(),
         convergence_every_s: None,
         convergence: Vec::new(),
     }

@@ -13,7 +13,6 @@ pub mod sharded;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::fs::{self, File};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
@@ -22,9 +21,10 @@ use std::time::{Instant, SystemTime};
 use crate::error::{Error, Result};
 use crate::plan::{self, Job, JobKind, Plan};
 use crate::solve::{Method, StepMaps};
-use crate::store::Checkpoints;
 use crate::store::checkpoint::{JobRecord, JobState, ReadOnly};
+use crate::store::lock::Access;
 use crate::store::manifest::{self, Manifest};
+use crate::store::{self, Checkpoints, layout};
 use crate::study::{self, Case, LoadedStudy};
 
 /// Cases above which a sweep needs `--yes`.
@@ -136,65 +136,7 @@ pub fn default_threads() -> usize {
 
 /// Takes the lock of an output folder, or says who holds it.
 fn lock(dir: &Path) -> Result<File> {
-    lock_file(&dir.join(".vbi").join("lock"), dir, false)
-}
-
-/// Takes the lock at `path` (of output folder `dir`): exclusive for a run
-/// or merge (they reduce and write the manifest), shared for the shards of
-/// a sharded run, which write only content-addressed job results by atomic
-/// rename and so may run at once, but never during a run or merge.
-pub(crate) fn lock_file(path: &Path, dir: &Path, shared: bool) -> Result<File> {
-    if let Some(parent) = path.parent() {
-        fs::create_dir_all(parent)
-            .map_err(|e| Error::io(format!("creating {}", parent.display()), e))?;
-    }
-    let mut f = fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .read(true)
-        .write(true)
-        .open(path)
-        .map_err(|e| Error::io(format!("opening {}", path.display()), e))?;
-    let taken = if shared {
-        f.try_lock_shared()
-    } else {
-        f.try_lock()
-    };
-    match taken {
-        Ok(()) if shared => Ok(f),
-        Ok(()) => {
-            let _ = f.set_len(0);
-            let _ = writeln!(f, "pid {}", std::process::id());
-            Ok(f)
-        }
-        // Some cluster filesystems (Lustre without `-o flock`) have no
-        // locks; a shard's writes are atomic renames, so it may go on.
-        Err(fs::TryLockError::Error(e))
-            if shared && e.kind() == std::io::ErrorKind::Unsupported =>
-        {
-            eprintln!(
-                "warning: {} cannot be locked on this filesystem ({e}); do not run `run` or `merge` on {} while shards run",
-                path.display(),
-                dir.display()
-            );
-            Ok(f)
-        }
-        Err(fs::TryLockError::WouldBlock) => {
-            let holder = fs::read_to_string(path)
-                .unwrap_or_default()
-                .trim()
-                .to_string();
-            Err(Error::Busy {
-                dir: dir.to_path_buf(),
-                holder: if holder.is_empty() {
-                    "another process".into()
-                } else {
-                    holder
-                },
-            })
-        }
-        Err(fs::TryLockError::Error(e)) => Err(Error::io(format!("locking {}", path.display()), e)),
-    }
+    store::lock::lock(&layout::lock(dir), dir, Access::Exclusive)
 }
 
 pub(crate) fn now_rfc3339() -> String {
@@ -252,7 +194,7 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
         )
     })?;
     let _lock = lock(&opts.out)?;
-    let store = Checkpoints::open(&opts.out.join(".vbi"))?;
+    let store = Checkpoints::open(&layout::vbi(&opts.out))?;
     let reader = store.reader();
     let plan = plan::build(loaded);
     let mut resolution_warnings: Vec<&String> = plan
@@ -413,10 +355,9 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
             warnings: study_warnings,
             cases: cases_info,
         };
-        let json = serde_json::to_vec_pretty(&manifest).expect("the manifest serialises");
         store
             .staging()
-            .write(&study_dir.join("manifest.json"), &json)?;
+            .write(&layout::manifest(&study_dir), &manifest.to_json())?;
         summary.study_dirs.push(study_dir);
     }
     summary.seconds = t0.elapsed().as_secs_f64();
@@ -640,13 +581,13 @@ fn case_info(
         .map(|j| {
             let job = &plan.jobs[j];
             let (seconds, status) = match timings.get(&j) {
-                Some(s) if job.owner == owner => (*s, "computed"),
+                Some(s) if job.owner == owner => (*s, manifest::JobStatus::Computed),
                 _ => (
                     match reader.state(&job.key) {
                         JobState::Done(rec) => rec.seconds,
                         _ => 0.0,
                     },
-                    "reused",
+                    manifest::JobStatus::Reused,
                 ),
             };
             manifest::JobInfo {
@@ -706,7 +647,7 @@ fn spectral_solver_info(
             strict: r.strict,
             substeps: r.schedule.substeps,
             internal_step_s: r.schedule.grid.step / r.schedule.substeps as f64,
-            integrator: "classical RK4 on a crossing-aware grid",
+            integrator: "classical RK4 on a crossing-aware grid".into(),
             convergence_every_s: order
                 .map(|_| crate::solve::perturbation::TERMS_EVERY as f64 * r.schedule.grid.step),
             convergence: outcome
@@ -726,7 +667,7 @@ fn spectral_solver_info(
 
 /// Re-exported for `plan`/`status`, which read without locking.
 pub fn reader_of(out: &Path) -> ReadOnly {
-    Checkpoints::inspect(&out.join(".vbi"))
+    Checkpoints::inspect(&layout::vbi(out))
 }
 
 /// Progress bars for the jobs `todo` of `plan`: one per study, counted per case.

@@ -16,11 +16,12 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use super::shard::{self, Shard, Stage};
-use super::{Executor, execute, load_all, lock_file, now_rfc3339, pending, reduce};
+use super::{Executor, execute, load_all, now_rfc3339, pending, reduce};
 use crate::error::{Error, Result};
 use crate::plan::{self, JobKind, Plan};
-use crate::store::Checkpoints;
 use crate::store::checkpoint::JobState;
+use crate::store::lock::{Access, lock};
+use crate::store::{Checkpoints, layout};
 
 /// Options of `run --shard`.
 #[derive(Debug, Clone)]
@@ -48,10 +49,7 @@ pub struct ShardSummary {
 
 /// The folder of shard `s`'s own files.
 pub fn shard_dir(out: &Path, s: Shard) -> PathBuf {
-    out.join(".vbi")
-        .join("shards")
-        .join(s.count.to_string())
-        .join(s.index.to_string())
+    layout::shard(out, s.count, s.index)
 }
 
 /// Runs shard `opts.shard` of the studies' job graph.
@@ -67,12 +65,12 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
             e,
         )
     })?;
-    let _shared = lock_file(&opts.out.join(".vbi").join("lock"), &opts.out, true)?;
+    let _shared = lock(&layout::lock(&opts.out), &opts.out, Access::Shared)?;
     let dir = shard_dir(&opts.out, opts.shard);
     // Two copies of one shard (a requeued task overlapping its first run)
     // would clear each other's staging folder.
-    let _own = lock_file(&dir.join("lock"), &opts.out, false)?;
-    let store = Checkpoints::open_shard(&opts.out.join(".vbi"), &dir)?;
+    let _own = lock(&dir.join("lock"), &opts.out, Access::Exclusive)?;
+    let store = Checkpoints::open_shard(&layout::vbi(&opts.out), &dir)?;
     let reader = store.reader();
     let plan = plan::build(loaded);
     let owner = shard::assign(&plan, opts.shard.count);
@@ -199,7 +197,7 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
 /// which shard (when the folder was filled by shards of one count), and the
 /// commands that compute them.
 pub fn missing_jobs(plan: &Plan, missing: &[usize], paths: &[PathBuf], out: &Path) -> Error {
-    let counts: Vec<usize> = std::fs::read_dir(out.join(".vbi").join("shards"))
+    let counts: Vec<usize> = std::fs::read_dir(layout::shards(out))
         .map(|d| {
             d.filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
                 .collect()

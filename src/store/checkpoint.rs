@@ -13,7 +13,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use super::{Blob, Staging, sha256_hex};
+use super::atomic::Staging;
+use super::blob::Blob;
+use super::hash::sha256_hex;
 use crate::error::{Error, Result};
 
 /// What a finished job left behind, with everything its key was made of.

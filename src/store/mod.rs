@@ -1,5 +1,7 @@
-//! Everything the program writes: atomic files, job checkpoints, Parquet
-//! tables and the manifest. The layout of an output folder `DIR`:
+//! Everything the program keeps in an output folder: atomic files, job
+//! checkpoints, Parquet tables, the manifest and the folder's lock, and
+//! `status`, which reports on them. The layout of an output folder `DIR`
+//! ([`layout`] names these paths):
 //!
 //! ```text
 //! DIR/<study>/<case>/moments.parquet   the results people open
@@ -16,15 +18,16 @@
 pub mod atomic;
 pub mod blob;
 pub mod checkpoint;
+pub mod float;
+pub mod hash;
+pub mod layout;
+pub mod lock;
 pub mod manifest;
 pub mod parquet;
+pub mod status;
 
 pub use atomic::Staging;
 pub use blob::Blob;
 pub use checkpoint::{Checkpoints, JobRecord, JobState};
-
-/// SHA-256 of bytes, lower-case hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    hex::encode(sha2::Sha256::digest(bytes))
-}
+pub use hash::sha256_hex;
+pub use manifest::Manifest;
