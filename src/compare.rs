@@ -223,6 +223,44 @@ pub fn case_dirs(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
     Ok(out)
 }
 
+/// `vbi-study compare DIR`: every case with Monte Carlo results compared
+/// at `times` times, its table printed; a mismatch error naming the cases
+/// whose spectral results fall outside the intervals.
+pub fn compare_dir(dir: &Path, times: usize) -> Result<()> {
+    if times == 0 {
+        return Err(Error::Usage("--times must be at least 1".into()));
+    }
+    let cases = case_dirs(dir)?;
+    if cases.is_empty() {
+        return Err(Error::Usage(format!(
+            "{} holds no case with Monte Carlo results; add a `monte_carlo` block to a study and run it",
+            dir.display()
+        )));
+    }
+    let mut failed = Vec::new();
+    for (study, case) in cases {
+        let c = compare_case(&study, &case, times)?;
+        println!("{}", render(&c));
+        if !c.passed() {
+            failed.push(format!("{}/{}", c.study, c.case));
+        }
+    }
+    if failed.is_empty() {
+        println!(
+            "spectral and Monte Carlo results agree: every compared value inside its interval \
+             at {:.0} % for all comparisons together",
+            100.0 * CONFIDENCE
+        );
+        Ok(())
+    } else {
+        Err(Error::Mismatch(format!(
+            "spectral results outside the Monte Carlo intervals (family-wise {:.0} %) in: {}",
+            100.0 * CONFIDENCE,
+            failed.join(", ")
+        )))
+    }
+}
+
 /// `ok` inside the 99 % interval; `out` outside it but inside the
 /// family-wise one (expected now and then); `OUT` a disagreement.
 fn verdict(ok: bool, family: bool) -> &'static str {

@@ -7,7 +7,10 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::error::{Error, Result};
-use crate::run::shard::MAX_SHARDS;
+use crate::plan;
+use crate::run::load::load_all;
+use crate::run::partition::{MAX_SHARDS, Stage, in_stage};
+use crate::store::{Staging, layout};
 
 /// What the scripts do and ask Slurm for.
 #[derive(Debug, Clone)]
@@ -58,6 +61,73 @@ pub fn check(o: &SlurmOptions) -> Result<()> {
     }
     if o.max_running == Some(0) {
         return Err(Error::Usage("--max-running must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// `vbi-study slurm`: checks the options and the studies, writes the
+/// scripts into `DIR/slurm/` and, with `and_submit`, submits them.
+pub fn prepare(o: &SlurmOptions, and_submit: bool) -> Result<()> {
+    check(o)?;
+    // Bad studies fail here, not in a thousand array tasks.
+    let plan = plan::build(load_all(&o.studies, o.yes)?);
+    let spectral = plan
+        .jobs
+        .iter()
+        .filter(|j| in_stage(&j.kind, Stage::Spectral))
+        .count();
+    let mc = plan.jobs.len() - spectral;
+    if o.shards > spectral {
+        eprintln!(
+            "warning: {} shards for {spectral} spectral jobs: some tasks will have nothing to do",
+            o.shards
+        );
+    }
+    let program =
+        std::env::current_exe().map_err(|e| Error::io("finding the path of this program", e))?;
+    let cwd = std::env::current_dir().map_err(|e| Error::io("reading the current folder", e))?;
+    let scripts = scripts(o, &program, &cwd, mc > 0);
+    let dir = o.out.join("slurm");
+    std::fs::create_dir_all(dir.join("logs"))
+        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    let staging = Staging::new(layout::vbi(&o.out).join("slurm-staging"))?;
+    for s in &scripts {
+        let path = dir.join(s.name);
+        staging.write(&path, s.text.as_bytes())?;
+        if s.name == "submit.sh" {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))
+                .map_err(|e| Error::io(format!("making {} executable", path.display()), e))?;
+        }
+    }
+    println!(
+        "wrote {} ({} jobs: {spectral} spectral{}, in {} shards of {} CPU{})",
+        scripts
+            .iter()
+            .map(|s| dir.join(s.name).display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        plan.jobs.len(),
+        if mc > 0 {
+            format!(", {mc} Monte Carlo")
+        } else {
+            String::new()
+        },
+        o.shards,
+        o.cpus_per_task,
+        if o.cpus_per_task == 1 { "" } else { "s" }
+    );
+    if and_submit {
+        let ids = submit(&dir, &scripts)?;
+        println!(
+            "submitted: {}",
+            ids.iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    } else {
+        println!("submit with: {}", dir.join("submit.sh").display());
     }
     Ok(())
 }

@@ -208,7 +208,7 @@ fn profile_case(csv: &str) -> vbi_study::case::history::ProfileCase {
 #[test]
 fn a_zero_profile_reproduces_the_moving_load_mean() {
     let p = profile_case("zero.csv");
-    let h = vbi_study::run::history::solve(&HistoryCase::Profile(p.clone()));
+    let h = vbi_study::run::deterministic::solve(&HistoryCase::Profile(p.clone()));
     let obs: Vec<_> = p.outputs.iter().map(|o| o.observable.clone()).collect();
     let mean = solve_mean(&p.system, &p.schedule, &obs);
     for o in 0..obs.len() {
@@ -223,7 +223,7 @@ fn a_zero_profile_reproduces_the_moving_load_mean() {
 #[test]
 fn a_cosine_profile_gives_the_frf_response_of_its_frequency() {
     let p = profile_case("cosine-12m.csv");
-    let h = vbi_study::run::history::solve(&HistoryCase::Profile(p.clone()));
+    let h = vbi_study::run::deterministic::solve(&HistoryCase::Profile(p.clone()));
     let obs: Vec<_> = p.outputs.iter().map(|o| o.observable.clone()).collect();
     let mean = solve_mean(&p.system, &p.schedule, &obs);
     // r(x) = A cos(Ωx) = Re(A e^{jΩx}): the response is μ(t) + Re(A·y(ω,t)), ω = vΩ.

@@ -38,7 +38,7 @@ fn register_font() {
 }
 
 /// Image formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
     Png,
     Svg,

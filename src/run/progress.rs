@@ -7,6 +7,8 @@ use std::collections::HashMap;
 use std::io::IsTerminal;
 use std::sync::Mutex;
 
+use crate::plan::Plan;
+
 /// The bars of one run.
 pub struct Progress {
     multi: MultiProgress,
@@ -18,6 +20,25 @@ pub struct Progress {
 }
 
 impl Progress {
+    /// The bars of the jobs `todo` of `plan`: one per study, counted per case.
+    pub fn for_jobs(plan: &Plan, todo: &[usize], quiet: bool) -> Self {
+        let mut per_study = vec![0u64; plan.studies.len()];
+        let mut per_case: HashMap<(usize, usize), (String, u64)> = HashMap::new();
+        for &j in todo {
+            let job = &plan.jobs[j];
+            per_study[job.owner.0] += 1;
+            let id = plan.owner(job).case.id.clone();
+            per_case.entry(job.owner).or_insert((id, 0)).1 += 1;
+        }
+        let studies: Vec<(String, u64)> = plan
+            .studies
+            .iter()
+            .zip(&per_study)
+            .map(|(s, n)| (s.study.doc.name.clone(), *n))
+            .collect();
+        Progress::new(quiet, &studies, per_case)
+    }
+
     /// `studies`: (name, pending jobs); `cases`: (study, case) → (id, pending jobs).
     pub fn new(
         quiet: bool,

@@ -1,310 +1,135 @@
-//! Sharding a job graph: which jobs shard `I` of `N` runs, and the shard
-//! index of a Slurm array task.
+//! `run --shard`: one shard's jobs of a stage, written as job results only
+//! (no Parquet file, no manifest), and a marker of the shard's stage done.
 //!
-//! The graph has two stages. Spectral jobs (mean and FRF chunks) depend on
-//! nothing; a Monte Carlo batch counts its samples against its case's
-//! μ ± κσ bounds, so it needs every spectral job of that case. Each stage is
-//! split on its own (a two-stage Slurm array: the `mc` array starts after
-//! the `spectral` array), so both stages keep every shard busy.
+//! Monte Carlo batches need their case's μ ± κσ bounds, which depend on
+//! every spectral job of the case, spread over all shards. A shard of the
+//! `mc` stage recomputes those bounds in memory from the stored spectral
+//! results ([`spectral::case_bounds`], bit for bit what the reduction
+//! computes), so a sharded study runs as two arrays: `spectral`, then `mc`
+//! once every spectral shard has finished (`vbi-study slurm` chains them
+//! with `afterok`).
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-use std::fmt;
+use std::collections::{BTreeMap, HashMap};
+use std::path::PathBuf;
 
+use super::executor::{Executor, worker_pool};
+use super::partition::{Shard, Stage, assign, in_stage};
+use super::progress::Progress;
+use super::provenance::now_rfc3339;
+use super::session::{Role, Session};
+use super::spectral;
+use super::summary::ShardSummary;
 use crate::error::{Error, Result};
-use crate::plan::{JobKind, Plan};
+use crate::plan::CaseModel;
+use crate::store::checkpoint::JobState;
+use crate::store::layout;
 
-/// Slurm's default `MaxArraySize` is 1001 (task ids 0…1000).
-pub const MAX_SHARDS: usize = 1000;
-
-/// Shard `index` of `count` (0-based, `index < count`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    pub index: usize,
-    pub count: usize,
+/// Options of `run --shard`.
+#[derive(Debug, Clone)]
+pub struct ShardOptions {
+    pub out: PathBuf,
+    pub threads: usize,
+    pub force: bool,
+    pub quiet: bool,
+    pub yes: bool,
+    pub shard: Shard,
+    pub stage: Stage,
 }
 
-impl fmt::Display for Shard {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}/{}", self.index, self.count)
-    }
-}
-
-/// Which jobs of a shard run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Stage {
-    /// Mean and FRF jobs.
-    Spectral,
-    /// Monte Carlo batches (their cases' spectral jobs must exist).
-    Mc,
-    /// Spectral, then Monte Carlo batches whose cases' spectral jobs all exist.
-    All,
-}
-
-impl Stage {
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Spectral => "spectral",
-            Stage::Mc => "mc",
-            Stage::All => "all",
-        }
-    }
-}
-
-/// Parses `--shard I/N` (0-based) or `--shard slurm` (from the array task's
-/// environment, read through `env`).
-pub fn parse(arg: &str, env: impl Fn(&str) -> Option<String>) -> Result<Shard> {
-    if arg == "slurm" {
-        return from_slurm(env);
-    }
-    let bad = || {
-        Error::Usage(format!(
-            "--shard {arg}: expected I/N with 0 ≤ I < N ≤ {MAX_SHARDS} (e.g. --shard 0/4), or `slurm` inside a Slurm array task"
-        ))
+/// Runs shard `opts.shard` of the studies' job graph.
+pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary> {
+    let session = Session::open(paths, &opts.out, opts.yes, Role::Shard(opts.shard))?;
+    let plan = &session.plan;
+    let owner = assign(plan, opts.shard.count);
+    let mine: Vec<usize> = (0..plan.jobs.len())
+        .filter(|&j| owner[j] == opts.shard.index && in_stage(&plan.jobs[j].kind, opts.stage))
+        .collect();
+    let todo: Vec<usize> = session
+        .pending(opts.force)
+        .into_iter()
+        .filter(|j| mine.binary_search(j).is_ok())
+        .collect();
+    let mut summary = ShardSummary {
+        jobs_graph: plan.jobs.len(),
+        jobs_shard: mine.len(),
+        jobs_skipped: mine.len() - todo.len(),
+        ..Default::default()
     };
-    let (i, n) = arg.split_once('/').ok_or_else(bad)?;
-    let index: usize = i.trim().parse().map_err(|_| bad())?;
-    let count: usize = n.trim().parse().map_err(|_| bad())?;
-    if count == 0 || count > MAX_SHARDS || index >= count {
-        return Err(bad());
-    }
-    Ok(Shard { index, count })
-}
 
-/// The shard of a Slurm array task: `(ID − MIN) / STEP` of `COUNT`, so
-/// `--array=1-8` and `--array=0-15:2` give shards 0…7 of 8 (the task id
-/// itself is not the index).
-pub fn from_slurm(env: impl Fn(&str) -> Option<String>) -> Result<Shard> {
-    let var = |name: &str, default: Option<usize>| -> Result<usize> {
-        match env(name) {
-            Some(v) => v.trim().parse().map_err(|_| {
-                Error::Usage(format!(
-                    "--shard slurm: {name}={v:?} is not a non-negative integer"
-                ))
-            }),
-            None => default.ok_or_else(|| {
-                Error::Usage(format!(
-                    "--shard slurm: {name} is not set; it is set inside a Slurm array task \
-                     (sbatch --array=…). Outside Slurm use --shard I/N"
-                ))
-            }),
-        }
-    };
-    let id = var("SLURM_ARRAY_TASK_ID", None)?;
-    let min = var("SLURM_ARRAY_TASK_MIN", None)?;
-    let count = var("SLURM_ARRAY_TASK_COUNT", None)?;
-    let step = var("SLURM_ARRAY_TASK_STEP", Some(1))?.max(1);
-    let offset = id.checked_sub(min).filter(|o| o % step == 0);
-    match offset.map(|o| o / step) {
-        Some(index) if index < count && count <= MAX_SHARDS => Ok(Shard { index, count }),
-        _ => Err(Error::Usage(format!(
-            "--shard slurm: task {id} of an array starting at {min} with step {step} and {count} task(s) \
-             is not one of shards 0…{}; submit the array as --array=0-{}",
-            count.saturating_sub(1),
-            count.saturating_sub(1)
-        ))),
-    }
-}
+    let bars = Progress::for_jobs(plan, &todo, opts.quiet);
+    let pool = worker_pool(opts.threads)?;
+    let (mc_todo, spectral_todo): (Vec<usize>, Vec<usize>) = todo
+        .iter()
+        .partition(|&&j| plan.jobs[j].kind.is_monte_carlo());
+    let exec = Executor::new(plan, &session.store, &bars);
+    pool.install(|| exec.run_all(&spectral_todo, &HashMap::new()));
+    exec.stop_if_interrupted(todo.len())?;
+    exec.stop_on_io_failure()?;
 
-/// Whether a job belongs to a stage's partition.
-pub fn in_stage(kind: &JobKind, stage: Stage) -> bool {
-    match stage {
-        Stage::Spectral => !matches!(kind, JobKind::MonteCarlo { .. }),
-        Stage::Mc => matches!(kind, JobKind::MonteCarlo { .. }),
-        Stage::All => true,
+    // Bounds of every case this shard has batches of, once per case.
+    let mut cases: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for &j in &mc_todo {
+        cases.entry(plan.jobs[j].owner).or_default().push(j);
     }
-}
-
-/// The shard of every job of `plan` (indices into `plan.jobs`). Each stage
-/// is split on its own by [`balance`], so the assignment depends only on
-/// the graph (never on which jobs are done) and every shard agrees on it.
-pub fn assign(plan: &Plan, count: usize) -> Vec<usize> {
-    let mut out = vec![0; plan.jobs.len()];
-    for stage in [Stage::Spectral, Stage::Mc] {
-        let ids: Vec<usize> = (0..plan.jobs.len())
-            .filter(|&j| in_stage(&plan.jobs[j].kind, stage))
-            .collect();
-        let items: Vec<(f64, &str)> = ids
-            .iter()
-            .map(|&j| (plan.jobs[j].cost, plan.jobs[j].key.as_str()))
-            .collect();
-        for (&j, s) in ids.iter().zip(balance(&items, count)) {
-            out[j] = s;
+    let mut bounds = HashMap::new();
+    let mut waiting = Vec::new();
+    for (&o, batches) in &cases {
+        let cp = &plan.studies[o.0].cases[o.1];
+        let CaseModel::Spectral(r) = &cp.model else {
+            unreachable!("only spectral cases have Monte Carlo batches")
+        };
+        let missing = cp
+            .reduced_jobs()
+            .filter(|&j| !matches!(session.reader.state(&plan.jobs[j].key), JobState::Done(_)))
+            .count();
+        if missing == 0 {
+            let b = pool.install(|| spectral::case_bounds(cp, r, &plan.jobs, &session.reader))?;
+            bounds.insert(o, b);
+        } else {
+            waiting.push(format!(
+                "{} batch(es) of case {}/{} wait for {missing} spectral job(s)",
+                batches.len(),
+                plan.studies[o.0].study.doc.name,
+                cp.case.id
+            ));
         }
     }
-    out
-}
-
-/// Longest-processing-time list scheduling: jobs by decreasing cost (ties by
-/// key, so the order does not depend on the graph's order), each to the
-/// least-loaded shard (ties to the lowest index). Every shard's load is at
-/// most the mean load plus the largest job, and at most 4/3 of the best
-/// possible makespan (Graham 1969, "Bounds on multiprocessing timing
-/// anomalies").
-pub fn balance(jobs: &[(f64, &str)], count: usize) -> Vec<usize> {
-    #[derive(PartialEq)]
-    struct Load(f64, usize);
-    impl Eq for Load {}
-    impl PartialOrd for Load {
-        fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-            Some(self.cmp(other))
-        }
+    let mc_ready: Vec<usize> = mc_todo
+        .into_iter()
+        .filter(|j| bounds.contains_key(&plan.jobs[*j].owner))
+        .collect();
+    pool.install(|| exec.run_all(&mc_ready, &bounds));
+    exec.stop_if_interrupted(todo.len())?;
+    exec.stop_on_io_failure()?;
+    bars.finish();
+    summary.jobs_run = exec.done();
+    summary.seconds = session.clock.elapsed().as_secs_f64();
+    let (failures, _) = exec.finish();
+    if !failures.is_empty() {
+        return Err(Error::Solver(failures.join("\n")));
     }
-    impl Ord for Load {
-        // Reversed: BinaryHeap is a max-heap and the least load must come first.
-        fn cmp(&self, other: &Self) -> Ordering {
-            other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-        }
+    if !waiting.is_empty() {
+        return Err(Error::Usage(format!(
+            "shard {}: Monte Carlo batches need every spectral job of their case, and other shards compute those:\n  {}\n\
+             run `--stage spectral` on every shard first, then `--stage mc` (`vbi-study slurm` chains the two arrays)",
+            opts.shard,
+            waiting.join("\n  ")
+        )));
     }
-    let count = count.max(1);
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by(|&a, &b| {
-        jobs[b]
-            .0
-            .total_cmp(&jobs[a].0)
-            .then(jobs[a].1.cmp(jobs[b].1))
+    let marker = serde_json::json!({
+        "shard": opts.shard.index,
+        "count": opts.shard.count,
+        "stage": opts.stage.name(),
+        "studies": paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "jobs_in_shard": summary.jobs_shard,
+        "jobs_computed": summary.jobs_run,
+        "jobs_reused": summary.jobs_skipped,
+        "finished": now_rfc3339(),
     });
-    let mut heap: BinaryHeap<Load> = (0..count).map(|s| Load(0.0, s)).collect();
-    let mut out = vec![0; jobs.len()];
-    for j in order {
-        let Load(load, s) = heap.pop().expect("count ≥ 1 shards");
-        out[j] = s;
-        heap.push(Load(load + jobs[j].0, s));
-    }
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::collections::HashMap;
-
-    fn env(vars: &[(&str, &str)]) -> impl Fn(&str) -> Option<String> {
-        let m: HashMap<String, String> = vars
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect();
-        move |k| m.get(k).cloned()
-    }
-
-    fn array(ids: impl Iterator<Item = usize>, min: usize, step: usize) -> Vec<Shard> {
-        let ids: Vec<usize> = ids.collect();
-        let count = ids.len().to_string();
-        ids.iter()
-            .map(|id| {
-                let (id, min, step) = (id.to_string(), min.to_string(), step.to_string());
-                from_slurm(env(&[
-                    ("SLURM_ARRAY_TASK_ID", &id),
-                    ("SLURM_ARRAY_TASK_MIN", &min),
-                    ("SLURM_ARRAY_TASK_STEP", &step),
-                    ("SLURM_ARRAY_TASK_COUNT", &count),
-                ]))
-                .unwrap()
-            })
-            .collect()
-    }
-
-    #[test]
-    fn slurm_arrays_map_onto_shards_zero_to_count() {
-        let want: Vec<Shard> = (0..8).map(|index| Shard { index, count: 8 }).collect();
-        // --array=1-8: task ids 1…8; using the id as the index would skip 0 and overflow at 8.
-        assert_eq!(array(1..=8, 1, 1), want);
-        // --array=0-15:2: ids 0, 2, …, 14.
-        assert_eq!(array((0..=15).step_by(2), 0, 2), want);
-        assert_eq!(array(0..8, 0, 1), want);
-    }
-
-    #[test]
-    fn slurm_env_errors_name_the_variable() {
-        let e = from_slurm(env(&[])).unwrap_err().to_string();
-        assert!(e.contains("SLURM_ARRAY_TASK_ID is not set"), "{e}");
-        let e = from_slurm(env(&[
-            ("SLURM_ARRAY_TASK_ID", "3"),
-            ("SLURM_ARRAY_TASK_MIN", "0"),
-            ("SLURM_ARRAY_TASK_COUNT", "x"),
-        ]))
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("SLURM_ARRAY_TASK_COUNT=\"x\""), "{e}");
-        // A task id off the step's grid.
-        let e = from_slurm(env(&[
-            ("SLURM_ARRAY_TASK_ID", "3"),
-            ("SLURM_ARRAY_TASK_MIN", "0"),
-            ("SLURM_ARRAY_TASK_STEP", "2"),
-            ("SLURM_ARRAY_TASK_COUNT", "8"),
-        ]))
-        .unwrap_err();
-        assert_eq!(e.exit_code(), crate::error::ExitCode::BadInput);
-        // STEP is optional (1).
-        let s = from_slurm(env(&[
-            ("SLURM_ARRAY_TASK_ID", "5"),
-            ("SLURM_ARRAY_TASK_MIN", "2"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-        ]))
-        .unwrap();
-        assert_eq!(s, Shard { index: 3, count: 4 });
-    }
-
-    #[test]
-    fn shard_arguments_parse_or_say_what_is_valid() {
-        let none = |_: &str| None;
-        assert_eq!(parse("2/4", none).unwrap(), Shard { index: 2, count: 4 });
-        for bad in ["4/4", "1/0", "a/4", "3", "-1/4", "0/1001", ""] {
-            let e = parse(bad, none).unwrap_err();
-            assert!(e.to_string().contains("expected I/N"), "{bad}: {e}");
-            assert_eq!(e.exit_code(), crate::error::ExitCode::BadInput);
-        }
-    }
-
-    #[test]
-    fn balance_is_deterministic_complete_and_balanced_by_cost() {
-        // Costs spread over three orders of magnitude, like FRF chunks next to MC batches.
-        let keys: Vec<String> = (0..97).map(|i| format!("k{i:03}")).collect();
-        let jobs: Vec<(f64, &str)> = keys
-            .iter()
-            .enumerate()
-            .map(|(i, k)| {
-                (
-                    1.0 + ((i * 37) % 101) as f64 * if i % 5 == 0 { 10.0 } else { 1.0 },
-                    k.as_str(),
-                )
-            })
-            .collect();
-        for n in [1, 2, 4, 7, 97, 150] {
-            let a = balance(&jobs, n);
-            assert_eq!(a, balance(&jobs, n), "deterministic");
-            // The input order does not matter: the same job goes to the same shard.
-            let mut rev = jobs.clone();
-            rev.reverse();
-            let b = balance(&rev, n);
-            for i in 0..jobs.len() {
-                assert_eq!(a[i], b[jobs.len() - 1 - i]);
-            }
-            assert!(
-                a.iter().all(|&s| s < n),
-                "each job in exactly one valid shard"
-            );
-            let mut load = vec![0.0; n];
-            for (j, &s) in a.iter().enumerate() {
-                load[s] += jobs[j].0;
-            }
-            let total: f64 = jobs.iter().map(|j| j.0).sum();
-            let biggest = jobs.iter().map(|j| j.0).fold(0.0, f64::max);
-            let max = load.iter().copied().fold(0.0, f64::max);
-            assert!(
-                max <= total / n as f64 + biggest + 1e-9,
-                "n = {n}: {load:?}"
-            );
-            // Round-robin by count, the naive split, is worse here.
-            if n == 4 {
-                let mut rr = vec![0.0; n];
-                for (j, job) in jobs.iter().enumerate() {
-                    rr[j % n] += job.0;
-                }
-                let rr_max = rr.iter().copied().fold(0.0, f64::max);
-                assert!(max < rr_max, "LPT {max} vs round-robin {rr_max}");
-                assert!(max <= 1.01 * total / n as f64, "{load:?}");
-            }
-        }
-    }
+    session.store.staging().write(
+        &layout::shard(&opts.out, opts.shard.count, opts.shard.index)
+            .join(format!("done-{}.json", opts.stage.name())),
+        &serde_json::to_vec_pretty(&marker).expect("a marker serialises"),
+    )?;
+    Ok(summary)
 }

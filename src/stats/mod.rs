@@ -2,13 +2,16 @@
 //! moments"): the frequency grid and its trapezoid weights, the one-sided
 //! per-Hz EPSD `S_o(f,t) = 2π·|o(ω,t)|²·S_t(ω)`, the variance
 //! `σ²(t) = ∫ S_o df`, the moments of the time derivative ([`rate`]), bounds
-//! `μ ± κσ`, and the perturbation convergence report.
+//! `μ ± κσ`, the perturbation convergence report, and the Monte Carlo
+//! ensemble's moments ([`ensemble`]).
 
 pub mod convergence;
+pub mod ensemble;
 pub mod grid;
 pub mod rate;
 
 pub use convergence::{ConvergenceBand, convergence_bands};
+pub use ensemble::Ensemble;
 pub use grid::{FrequencyGrid, Spacing};
 pub use rate::{RateShares, Stencils, rate_shares, rate_statistics};
 

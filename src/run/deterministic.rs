@@ -4,15 +4,18 @@
 
 use std::path::Path;
 
-use super::reduce::{self, Bounds, CaseOutcome, WrittenFile};
+use super::files::{case_metadata, key_columns, write_table};
+use super::outcome::CaseOutcome;
+use super::results::{self, HistoryResult};
 use crate::case::HistoryCase;
 use crate::error::{Error, Result};
 use crate::plan::{CasePlan, Job};
 use crate::solve::monte_carlo::simulate_profiles;
 use crate::solve::moving_force::respond;
+use crate::store::Staging;
 use crate::store::checkpoint::ReadOnly;
+use crate::store::manifest::{FileInfo, SolverInfo};
 use crate::store::parquet::{Column, Table};
-use crate::store::{Blob, Staging};
 use crate::study::OutputTarget;
 
 /// Every output's history on the output grid: `values[o * times + n]`.
@@ -49,8 +52,8 @@ pub fn solve(h: &HistoryCase) -> Vec<f64> {
     }
 }
 
-/// Runs the history job of case `case_id`.
-pub fn run_job(h: &HistoryCase, case_id: &str) -> Result<Blob> {
+/// The history job of case `case_id` (named in errors).
+pub fn history(h: &HistoryCase, case_id: &str) -> Result<HistoryResult> {
     let values = solve(h);
     let names = h.outputs();
     let grid = h.grid();
@@ -61,9 +64,11 @@ pub fn run_job(h: &HistoryCase, case_id: &str) -> Result<Blob> {
             grid.time(i % grid.len())
         )));
     }
-    let mut blob = Blob::default();
-    blob.push("history", vec![names.len(), grid.len()], values);
-    Ok(blob)
+    Ok(HistoryResult {
+        outputs: names.len(),
+        times: grid.len(),
+        history: values,
+    })
 }
 
 /// What an output reports, as written in `peaks.parquet`.
@@ -81,34 +86,33 @@ fn quantity_name(cp: &CasePlan, o: usize) -> &'static str {
     }
 }
 
-/// Writes the two files of a deterministic case.
-pub fn reduce_case(
+/// Writes the two files of deterministic case `cp` (model `h`).
+pub fn reduce(
     cp: &CasePlan,
+    h: &HistoryCase,
     jobs: &[Job],
     reader: &ReadOnly,
     study_dir: &Path,
     staging: &Staging,
 ) -> Result<CaseOutcome> {
-    let h = cp.history.as_ref().expect("called for deterministic cases");
-    let key = &jobs[cp.mean].key;
-    let blob = reader.load(key)?;
-    let values = reduce::array(&blob, "history", key)?;
+    let key = &jobs[cp.main].key;
+    let values = results::load::<HistoryResult>(reader, key)?.history;
     let grid = h.grid();
     let (times, n_out) = (grid.len(), h.outputs().len());
     if values.len() != times * n_out {
-        return Err(Error::Corrupt {
-            path: format!("job {key}").into(),
-            message: "the history has the wrong size; run with --force to recompute".into(),
-        });
+        return Err(results::corrupt(
+            key,
+            "the history has the wrong size; run with --force to recompute".into(),
+        ));
     }
     let t: Vec<f64> = grid.times();
-    let mut cols = reduce::key_columns(cp, times);
+    let mut cols = key_columns(cp, times);
     cols.push((
         "t".into(),
         Column::Float64((0..n_out).flat_map(|_| t.iter().copied()).collect()),
     ));
-    cols.push(("value".into(), Column::Float64(values.to_vec())));
-    let meta = |extra| reduce::case_metadata(cp, extra);
+    cols.push(("value".into(), Column::Float64(values.clone())));
+    let meta = |extra| case_metadata(cp, extra);
     let solver = match h {
         HistoryCase::MovingForces(_) => "moving_forces: exact modal response".to_string(),
         HistoryCase::Profile(p) => format!(
@@ -121,7 +125,7 @@ pub fn reduce_case(
         columns: cols,
         metadata: meta(vec![("vbi_study.solver".into(), solver.clone())]),
     };
-    let mut files: Vec<WrittenFile> = vec![reduce::write_table(
+    let mut files: Vec<FileInfo> = vec![write_table(
         study_dir,
         cp,
         "history.parquet",
@@ -144,7 +148,7 @@ pub fn reduce_case(
         t_at.push(t[k]);
         quantity.push(quantity_name(cp, o));
     }
-    let mut cols = reduce::key_columns(cp, 1);
+    let mut cols = key_columns(cp, 1);
     let names: Vec<String> = ["displacement", "velocity", "acceleration", "contact_force"]
         .into_iter()
         .filter(|q| quantity.contains(q))
@@ -166,28 +170,15 @@ pub fn reduce_case(
         columns: cols,
         metadata: meta(vec![("vbi_study.solver".into(), solver)]),
     };
-    files.push(reduce::write_table(
-        study_dir,
-        cp,
-        "peaks.parquet",
-        peaks,
-        staging,
-    )?);
+    files.push(write_table(study_dir, cp, "peaks.parquet", peaks, staging)?);
     Ok(CaseOutcome {
         files,
-        bounds: Bounds {
-            lower: Vec::new(),
-            upper: Vec::new(),
-        },
-        mc_notes: Vec::new(),
-        convergence: Vec::new(),
-        warnings: Vec::new(),
-        checks: Vec::new(),
+        ..CaseOutcome::default()
     })
 }
 
 /// The manifest's solver entry of a deterministic case.
-pub fn solver_info(h: &HistoryCase) -> crate::store::manifest::SolverInfo {
+pub fn solver_info(h: &HistoryCase) -> SolverInfo {
     let grid = h.grid();
     let (method, integrator, substeps) = match h {
         HistoryCase::MovingForces(_) => (
@@ -201,7 +192,7 @@ pub fn solver_info(h: &HistoryCase) -> crate::store::manifest::SolverInfo {
             p.schedule.substeps,
         ),
     };
-    crate::store::manifest::SolverInfo {
+    SolverInfo {
         method: method.into(),
         order: None,
         strict: false,

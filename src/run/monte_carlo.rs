@@ -1,0 +1,287 @@
+//! Monte Carlo batches of a spectral case: each batch simulates its samples
+//! and reduces them to ensemble statistics ([`McBatchResult`]); the case's
+//! batches combine, in batch order, into `mc.parquet` (mean, sd, the
+//! fraction of samples outside the spectral bounds, the derivative's sd),
+//! `mc_peaks.parquet` (every sample's extremes) and `mc_paths.parquet`
+//! (the sample histories the study keeps).
+
+use serde_json::json;
+use std::ops::Range;
+use std::path::Path;
+
+use super::files::{case_metadata, key_columns, write_table};
+use super::results::{self, McBatchResult};
+use super::spectral::Bounds;
+use crate::case::ResolvedCase;
+use crate::error::{Error, Result};
+use crate::plan::{CasePlan, Job};
+use crate::solve::monte_carlo::simulate;
+use crate::stats::Stencils;
+use crate::stats::ensemble::{self, Ensemble};
+use crate::store::Staging;
+use crate::store::checkpoint::ReadOnly;
+use crate::store::manifest::FileInfo;
+use crate::store::parquet::{Column, Table};
+use crate::study::format_number;
+
+/// Sample histories Monte Carlo batch `batch` of case `cp` keeps for
+/// `mc_paths.parquet`: the study's `monte_carlo.paths` from the first
+/// batch, none from the others.
+pub fn paths_kept(cp: &CasePlan, batch: usize) -> usize {
+    match (&cp.case.doc.monte_carlo, batch) {
+        (Some(m), 0) => m.paths as usize,
+        _ => 0,
+    }
+}
+
+/// Runs the samples `samples` of case `case_id` and reduces them to their
+/// ensemble statistics: the moments per output and time of the values and
+/// of their time derivative, the samples outside `bounds` at each time and
+/// at any time, each sample's extremes per output, and the first
+/// `keep_paths` sample histories.
+pub fn batch(
+    r: &ResolvedCase,
+    samples: Range<u64>,
+    bounds: &Bounds,
+    keep_paths: usize,
+    case_id: &str,
+) -> Result<McBatchResult> {
+    let mc = r
+        .monte_carlo
+        .as_ref()
+        .expect("Monte Carlo jobs exist only for cases with a monte_carlo block");
+    let obs = r.observables();
+    let h = simulate(
+        &r.system,
+        &r.schedule,
+        &obs,
+        &mc.components,
+        mc.seed,
+        samples,
+        mc.run_in,
+    );
+    let (times, n) = (h.times, h.samples);
+    let mut values = Ensemble::empty(obs.len() * times);
+    let mut rates = Ensemble::empty(obs.len() * times);
+    values.count = n as f64;
+    rates.count = n as f64;
+    // Each sample's time derivative by the stencils of the spectral rate
+    // moments (stats::rate), for an independent check of `sd_rate`.
+    let stencils = Stencils::new(
+        &r.schedule.grid,
+        &r.system.crossing_times(r.schedule.grid.end()),
+    );
+    let mut rate = vec![0.0; n];
+    let mut outside = vec![0.0; obs.len() * times];
+    let mut ever = vec![0.0; obs.len()];
+    let keep = keep_paths.min(n);
+    let mut paths = vec![0.0; obs.len() * times * keep];
+    // Per-sample extremes over the window, for exceedance probabilities of any limit.
+    let mut peak_max = vec![f64::NEG_INFINITY; obs.len() * n];
+    let mut peak_min = vec![f64::INFINITY; obs.len() * n];
+    for o in 0..obs.len() {
+        let mut out_ever = vec![false; n];
+        for k in 0..times {
+            let vals = h.at(o, k);
+            if let Some(s) = vals.iter().position(|x| !x.is_finite()) {
+                return Err(Error::Solver(format!(
+                    "case {case_id}: Monte Carlo sample {} of output `{}` is not finite at t = {} s",
+                    s,
+                    r.outputs[o].name,
+                    r.schedule.grid.time(k)
+                )));
+            }
+            let i = o * times + k;
+            (values.mean[i], values.m2[i]) = ensemble::moments(vals);
+            for (s, &x) in vals.iter().enumerate() {
+                peak_max[o * n + s] = peak_max[o * n + s].max(x);
+                peak_min[o * n + s] = peak_min[o * n + s].min(x);
+                if x < bounds.lower[i] || x > bounds.upper[i] {
+                    outside[i] += 1.0;
+                    out_ever[s] = true;
+                }
+            }
+            for (p, &x) in vals[..keep].iter().enumerate() {
+                paths[(o * times + k) * keep + p] = x;
+            }
+            let (first, weights) = &stencils.at[k];
+            rate.fill(0.0);
+            for (p, &c) in weights.iter().enumerate() {
+                for (d, &x) in rate.iter_mut().zip(h.at(o, first + p)) {
+                    *d += c * x;
+                }
+            }
+            (rates.mean[i], rates.m2[i]) = ensemble::moments(&rate);
+        }
+        ever[o] = out_ever.iter().filter(|&&b| b).count() as f64;
+    }
+    Ok(McBatchResult {
+        outputs: obs.len(),
+        times,
+        values,
+        rates,
+        outside,
+        ever_outside: ever,
+        keep,
+        paths,
+        peak_max,
+        peak_min,
+    })
+}
+
+/// Combines the Monte Carlo batches of case `cp` (model `r`) in batch
+/// order, so the result does not depend on which thread ran which batch,
+/// and writes its Monte Carlo files; with the notes of how many samples
+/// left the bounds.
+pub fn reduce(
+    cp: &CasePlan,
+    r: &ResolvedCase,
+    jobs: &[Job],
+    reader: &ReadOnly,
+    study_dir: &Path,
+    staging: &Staging,
+) -> Result<(Vec<FileInfo>, Vec<String>)> {
+    let times = r.schedule.grid.len();
+    let n_out = r.outputs.len();
+    let mut values = Ensemble::empty(n_out * times);
+    let mut rates = Ensemble::empty(n_out * times);
+    let mut outside = vec![0.0; n_out * times];
+    let mut ever = vec![0.0; n_out];
+    // Per output, every sample's extremes in sample order; the kept histories.
+    let mut peaks: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); n_out];
+    let mut paths: Vec<f64> = Vec::new();
+    for &ji in &cp.mc {
+        let b: McBatchResult = results::load(reader, &jobs[ji].key)?;
+        values.merge(&b.values);
+        rates.merge(&b.rates);
+        for (o, x) in outside.iter_mut().zip(&b.outside) {
+            *o += x;
+        }
+        for (e, x) in ever.iter_mut().zip(&b.ever_outside) {
+            *e += x;
+        }
+        let nb = b.samples();
+        for (o, p) in peaks.iter_mut().enumerate() {
+            p.0.extend_from_slice(&b.peak_max[o * nb..(o + 1) * nb]);
+            p.1.extend_from_slice(&b.peak_min[o * nb..(o + 1) * nb]);
+        }
+        if paths.is_empty() {
+            paths = b.paths;
+        }
+    }
+    let count = values.count;
+    let (sd, sd_rate) = (values.sd(), rates.sd());
+    let fraction: Vec<f64> = outside.iter().map(|x| x / count).collect();
+    let mc = r
+        .monte_carlo
+        .as_ref()
+        .expect("a case with Monte Carlo jobs has the block");
+    let names: Vec<String> = r.outputs.iter().map(|o| o.name.clone()).collect();
+    let ever_map: serde_json::Map<String, serde_json::Value> = names
+        .iter()
+        .zip(&ever)
+        .map(|(n, e)| (n.clone(), json!(e / count)))
+        .collect();
+    let mut columns = key_columns(cp, times);
+    columns.extend([
+        (
+            "t".to_string(),
+            Column::Float64(r.schedule.grid.times().repeat(n_out)),
+        ),
+        ("mean".to_string(), Column::Float64(values.mean)),
+        ("sd".to_string(), Column::Float64(sd)),
+        ("outside".to_string(), Column::Float64(fraction)),
+        ("sd_rate".to_string(), Column::Float64(sd_rate)),
+    ]);
+    let table = Table {
+        columns,
+        metadata: case_metadata(
+            cp,
+            vec![
+                ("samples".into(), format!("{count}")),
+                ("seed".into(), mc.seed.to_string()),
+                ("run_in".into(), format_number(mc.run_in)),
+                ("components".into(), mc.components.omega.len().to_string()),
+                ("bounds_sigma".into(), format_number(r.bounds_sigma)),
+                (
+                    "outside_ever".into(),
+                    serde_json::Value::Object(ever_map).to_string(),
+                ),
+            ],
+        ),
+    };
+    let mut files = vec![write_table(study_dir, cp, "mc.parquet", table, staging)?];
+    let meta = || case_metadata(cp, vec![("samples".into(), format!("{count}"))]);
+
+    let per = count as usize;
+    let mut columns = key_columns(cp, per);
+    let sample: Vec<f64> = (0..per).map(|s| s as f64).collect();
+    columns.extend([
+        ("sample".to_string(), Column::Float64(sample.repeat(n_out))),
+        (
+            "max".to_string(),
+            Column::Float64(peaks.iter().flat_map(|p| p.0.clone()).collect()),
+        ),
+        (
+            "min".to_string(),
+            Column::Float64(peaks.iter().flat_map(|p| p.1.clone()).collect()),
+        ),
+    ]);
+    let table = Table {
+        columns,
+        metadata: meta(),
+    };
+    files.push(write_table(
+        study_dir,
+        cp,
+        "mc_peaks.parquet",
+        table,
+        staging,
+    )?);
+
+    // `paths[(o * times + k) * keep + p]` → long rows output, sample, t.
+    let keep = paths.len() / (n_out * times).max(1);
+    if keep > 0 {
+        let t_grid = r.schedule.grid.times();
+        let mut columns = key_columns(cp, keep * times);
+        let mut sample = Vec::with_capacity(n_out * keep * times);
+        let mut t = Vec::with_capacity(sample.capacity());
+        let mut value = Vec::with_capacity(sample.capacity());
+        for o in 0..n_out {
+            for p in 0..keep {
+                for (k, &tk) in t_grid.iter().enumerate() {
+                    sample.push(p as f64);
+                    t.push(tk);
+                    value.push(paths[(o * times + k) * keep + p]);
+                }
+            }
+        }
+        columns.extend([
+            ("sample".to_string(), Column::Float64(sample)),
+            ("t".to_string(), Column::Float64(t)),
+            ("value".to_string(), Column::Float64(value)),
+        ]);
+        let table = Table {
+            columns,
+            metadata: meta(),
+        };
+        files.push(write_table(
+            study_dir,
+            cp,
+            "mc_paths.parquet",
+            table,
+            staging,
+        )?);
+    }
+    let notes = names
+        .iter()
+        .zip(&ever)
+        .map(|(n, e)| {
+            format!(
+                "case {}: {e} of {count} Monte Carlo samples of `{n}` leave μ ± {}σ at some time",
+                cp.case.id, r.bounds_sigma
+            )
+        })
+        .collect();
+    Ok((files, notes))
+}

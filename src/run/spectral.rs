@@ -1,0 +1,387 @@
+//! Spectral cases: the mean job, the FRF chunk jobs, and the reduction of
+//! their results to μ(t), σ(t), the bounds μ ± κσ, the moments of the
+//! derivative and the EPSD (`moments.parquet`, `epsd.parquet`), then the
+//! engineering checks on those files (`checks.parquet`).
+
+use rayon::prelude::*;
+use serde_json::json;
+use std::ops::Range;
+use std::path::Path;
+
+use super::files::{case_metadata, key_columns, write_table};
+use super::outcome::CaseOutcome;
+use super::results::{self, FrfChunkResult, MeanResult};
+use crate::case::ResolvedCase;
+use crate::checks::{self, CheckRow};
+use crate::error::{Error, Result};
+use crate::plan::{CasePlan, Job, JobKind};
+use crate::solve::{FrfChunk, Method, PerturbationFigures, StepMaps, solve_chunk, solve_mean};
+use crate::stats::{
+    ConvergenceBand, Stencils, bounds, convergence_bands, epsd, rate_shares, rate_statistics,
+    variance_share,
+};
+use crate::store::Staging;
+use crate::store::checkpoint::ReadOnly;
+use crate::store::manifest::{BandInfo, FileInfo, SolverInfo};
+use crate::store::parquet::{Column, Table};
+use crate::study::format_number;
+
+/// The mean response of case `case_id` (named in errors).
+pub fn mean(r: &ResolvedCase, case_id: &str) -> Result<MeanResult> {
+    let obs = r.observables();
+    let times = r.schedule.grid.len();
+    let mean = solve_mean(&r.system, &r.schedule, &obs);
+    if let Some(i) = mean.values.iter().position(|x| !x.is_finite()) {
+        let (o, n) = (i / times, i % times);
+        return Err(Error::Solver(format!(
+            "case {case_id}: the mean response of output `{}` is not finite at t = {} s",
+            r.outputs[o].name,
+            r.schedule.grid.time(n)
+        )));
+    }
+    Ok(MeanResult {
+        outputs: obs.len(),
+        times,
+        mean: mean.values,
+    })
+}
+
+/// The FRF chunk of frequencies `range` of case `case_id`, through `maps`
+/// when given ([`crate::solve::maps_for`] of the case), reduced to its
+/// shares of the spectral moments for the unit spectrum shape.
+pub fn frf_chunk(
+    r: &ResolvedCase,
+    range: &Range<usize>,
+    maps: Option<&StepMaps>,
+    case_id: &str,
+) -> Result<FrfChunkResult> {
+    let obs = r.observables();
+    let freqs = &r.freqs.hz[range.clone()];
+    let (chunk, figures) = solve_chunk(&r.system, &r.schedule, freqs, &obs, r.method, maps);
+    check_finite(&chunk, r, case_id)?;
+    let unit = r.spectrum.unit_shape();
+    let psd: Vec<f64> = freqs
+        .iter()
+        .map(|&f| unit.temporal_per_hz(f, r.system.speed))
+        .collect();
+    let weights = &r.freqs.weights[range.clone()];
+    let crossings = r.system.crossing_times(r.schedule.grid.end());
+    let stencils = Stencils::new(&r.schedule.grid, &crossings);
+    let te = r.epsd_times();
+    let term_max = match (figures, r.method) {
+        (Some(f), Method::Perturbation { .. }) => Some(f.term_max),
+        _ => None,
+    };
+    Ok(FrfChunkResult {
+        outputs: obs.len(),
+        times: r.schedule.grid.len(),
+        epsd_times: te.len(),
+        freqs: freqs.len(),
+        variance: variance_share(&chunk, &psd, weights),
+        rate: rate_shares(&chunk, &psd, weights, &stencils),
+        epsd: epsd(&chunk, &psd, &te),
+        term_max,
+    })
+}
+
+/// A non-finite amplitude stops the job, naming case, output, time and frequency.
+fn check_finite(chunk: &FrfChunk, r: &ResolvedCase, case_id: &str) -> Result<()> {
+    let l = chunk.freqs_hz.len();
+    let bad = chunk
+        .re
+        .iter()
+        .zip(&chunk.im)
+        .position(|(a, b)| !a.is_finite() || !b.is_finite());
+    match bad {
+        None => Ok(()),
+        Some(i) => {
+            let (o, n, j) = (i / (chunk.times * l), (i / l) % chunk.times, i % l);
+            Err(Error::Solver(format!(
+                "case {case_id}: the FRF of output `{}` is not finite at t = {} s, f = {} Hz; \
+                 the integration is unstable — try more `solver.substeps`",
+                r.outputs[o].name,
+                r.schedule.grid.time(n),
+                chunk.freqs_hz[j]
+            )))
+        }
+    }
+}
+
+/// The spectral bounds `μ ∓ κσ` a case's Monte Carlo batches are counted against.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bounds {
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+/// The results of `cp`'s FRF jobs in job order, read (and hash-checked) on
+/// the pool: callers sum them in this order, so the same bits.
+fn frf_results(cp: &CasePlan, jobs: &[Job], reader: &ReadOnly) -> Result<Vec<FrfChunkResult>> {
+    cp.frf
+        .par_iter()
+        .map(|&ji| results::load(reader, &jobs[ji].key))
+        .collect()
+}
+
+/// σ² at every output and time: the chunks' shares summed in chunk order.
+fn variance(r: &ResolvedCase, chunks: &[FrfChunkResult]) -> Vec<f64> {
+    let mut variance = vec![0.0; r.outputs.len() * r.schedule.grid.len()];
+    for c in chunks {
+        for (v, s) in variance.iter_mut().zip(&c.variance) {
+            *v += s;
+        }
+    }
+    variance
+}
+
+/// σ and the bounds from the mean and the summed variance shares (of the
+/// unit spectrum shape, so scaled by the spectrum's amplitude here).
+fn sd_and_bounds(r: &ResolvedCase, mean: &[f64], variance: &[f64]) -> (Vec<f64>, Bounds) {
+    let amplitude = r.spectrum.amplitude();
+    let sd: Vec<f64> = variance.iter().map(|v| (amplitude * v).sqrt()).collect();
+    let (lower, upper) = bounds(mean, &sd, r.bounds_sigma);
+    (sd, Bounds { lower, upper })
+}
+
+/// The bounds of a case from its stored mean and FRF results, with the
+/// arithmetic of [`reduce`] (so the same bits): what a shard's Monte Carlo
+/// batches count against without the case's files.
+pub fn case_bounds(
+    cp: &CasePlan,
+    r: &ResolvedCase,
+    jobs: &[Job],
+    reader: &ReadOnly,
+) -> Result<Bounds> {
+    let mean: MeanResult = results::load(reader, &jobs[cp.main].key)?;
+    let chunks = frf_results(cp, jobs, reader)?;
+    Ok(sd_and_bounds(r, &mean.mean, &variance(r, &chunks)).1)
+}
+
+/// Assembles and writes the result files of spectral case `cp` (model `r`)
+/// into `study_dir/<case id>/`; with the bounds when the case has Monte
+/// Carlo batches to count against them.
+pub fn reduce(
+    cp: &CasePlan,
+    r: &ResolvedCase,
+    jobs: &[Job],
+    reader: &ReadOnly,
+    study_dir: &Path,
+    staging: &Staging,
+) -> Result<(CaseOutcome, Option<Bounds>)> {
+    let times = r.schedule.grid.len();
+    let n_out = r.outputs.len();
+    let amplitude = r.spectrum.amplitude();
+    let mean = results::load::<MeanResult>(reader, &jobs[cp.main].key)?.mean;
+    let chunks = frf_results(cp, jobs, reader)?;
+
+    let te = r.epsd_times();
+    let nf = r.freqs.len();
+    let variance = variance(r, &chunks);
+    // λ2, E[XẊ], λ1 of the derivative (stats::rate), summed like σ².
+    let mut rate = [(); 3].map(|_| vec![0.0; n_out * times]);
+    let mut epsd = vec![0.0; n_out * te.len() * nf];
+    let mut figures = Vec::new();
+    for (&ji, c) in cp.frf.iter().zip(&chunks) {
+        let job = &jobs[ji];
+        let JobKind::Frf { range, .. } = &job.kind else {
+            unreachable!("a case's `frf` jobs are FRF chunks")
+        };
+        for (sum, share) in rate
+            .iter_mut()
+            .zip([&c.rate.lambda2, &c.rate.cross, &c.rate.lambda1])
+        {
+            for (v, s) in sum.iter_mut().zip(share) {
+                *v += s;
+            }
+        }
+        let l = range.len();
+        for o in 0..n_out {
+            for k in 0..te.len() {
+                let src = (o * te.len() + k) * l;
+                let dst = (o * te.len() + k) * nf + range.start;
+                for (d, s) in epsd[dst..dst + l].iter_mut().zip(&c.epsd[src..src + l]) {
+                    *d = amplitude * s;
+                }
+            }
+        }
+        if let Method::Perturbation { order } = r.method {
+            let term_max = c
+                .required_term_max()
+                .map_err(|m| results::corrupt(&job.key, m))?;
+            figures.push(PerturbationFigures {
+                order,
+                outputs: n_out,
+                freqs_hz: r.freqs.hz[range.clone()].to_vec(),
+                term_max: term_max.to_vec(),
+            });
+        }
+    }
+    let (sd, bounds) = sd_and_bounds(r, &mean, &variance);
+    let [l2, cross, l1] = &rate;
+    let (sd_rate, (corr_rate, bandwidth)): (Vec<f64>, (Vec<f64>, Vec<f64>)) = (0..n_out * times)
+        .map(|i| {
+            let (s, rho, q) = rate_statistics(
+                amplitude * variance[i],
+                amplitude * l2[i],
+                amplitude * cross[i],
+                amplitude * l1[i],
+            );
+            (s, (rho, q))
+        })
+        .unzip();
+    let kept = (!cp.mc.is_empty()).then(|| bounds.clone());
+    let convergence = convergence_bands(&figures);
+    let warnings = convergence_warnings(cp, r, &convergence);
+
+    let epsd_units: serde_json::Map<String, serde_json::Value> = r
+        .outputs
+        .iter()
+        .map(|o| (o.name.clone(), json!(format!("({})^2/Hz", o.unit))))
+        .collect();
+
+    let t_grid = r.schedule.grid.times();
+    let rows = n_out * times;
+    let mut moments = Table {
+        columns: key_columns(cp, times),
+        metadata: case_metadata(
+            cp,
+            vec![("bounds_sigma".into(), format_number(r.bounds_sigma))],
+        ),
+    };
+    debug_assert_eq!(moments.rows(), rows);
+    moments.columns.extend([
+        ("t".to_string(), Column::Float64(t_grid.repeat(n_out))),
+        ("mean".to_string(), Column::Float64(mean)),
+        ("sd".to_string(), Column::Float64(sd)),
+        ("lower".to_string(), Column::Float64(bounds.lower)),
+        ("upper".to_string(), Column::Float64(bounds.upper)),
+        ("sd_rate".to_string(), Column::Float64(sd_rate)),
+        ("corr_rate".to_string(), Column::Float64(corr_rate)),
+        ("bandwidth".to_string(), Column::Float64(bandwidth)),
+    ]);
+
+    let mut epsd_table = Table {
+        columns: key_columns(cp, te.len() * nf),
+        metadata: case_metadata(
+            cp,
+            vec![(
+                "epsd_units".into(),
+                serde_json::Value::Object(epsd_units).to_string(),
+            )],
+        ),
+    };
+    let t_epsd: Vec<f64> = te
+        .iter()
+        .flat_map(|&n| std::iter::repeat_n(t_grid[n], nf))
+        .collect();
+    epsd_table.columns.extend([
+        ("t".to_string(), Column::Float64(t_epsd.repeat(n_out))),
+        (
+            "f_hz".to_string(),
+            Column::Float64(r.freqs.hz.repeat(n_out * te.len())),
+        ),
+        ("epsd".to_string(), Column::Float64(epsd)),
+    ]);
+
+    let (moments, epsd) = rayon::join(
+        || write_table(study_dir, cp, "moments.parquet", moments, staging),
+        || write_table(study_dir, cp, "epsd.parquet", epsd_table, staging),
+    );
+    let outcome = CaseOutcome {
+        files: vec![moments?, epsd?],
+        convergence,
+        warnings,
+        ..CaseOutcome::default()
+    };
+    Ok((outcome, kept))
+}
+
+/// One line per output whose series diverges in some band, naming the band
+/// whose last term is largest; every band's figures are in the manifest.
+fn convergence_warnings(
+    cp: &CasePlan,
+    r: &ResolvedCase,
+    convergence: &[ConvergenceBand],
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for (o, out) in r.outputs.iter().enumerate() {
+        let bad: Vec<&ConvergenceBand> = convergence
+            .iter()
+            .filter(|b| b.output == o && b.diverging)
+            .collect();
+        let Some(worst) = bad.iter().max_by(|a, b| {
+            a.ratios
+                .last()
+                .unwrap_or(&0.0)
+                .total_cmp(b.ratios.last().unwrap_or(&0.0))
+        }) else {
+            continue;
+        };
+        warnings.push(format!(
+            "case {}: the perturbation series of output `{}` does not converge in {} of {} frequency bands \
+             (worst {:.3}–{:.3} Hz: max|o_k|/max|o_0| for k = 1… = {}); its σ is not reliable — use \
+             `solver.method: exact` (all figures in manifest.json)",
+            cp.case.id,
+            out.name,
+            bad.len(),
+            convergence.iter().filter(|b| b.output == o).count(),
+            worst.lo_hz,
+            worst.hi_hz,
+            worst.ratios.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    warnings
+}
+
+/// Evaluates the case's `checks` on its written result files and writes
+/// `checks.parquet` (`None` without `checks`).
+pub fn checks(
+    cp: &CasePlan,
+    r: &ResolvedCase,
+    study_dir: &Path,
+    staging: &Staging,
+) -> Result<Option<(FileInfo, Vec<CheckRow>)>> {
+    if cp.case.doc.checks.is_none() {
+        return Ok(None);
+    }
+    let rows = checks::evaluate_case(
+        &cp.case.doc,
+        &r.system.static_loads,
+        &study_dir.join(&cp.case.id),
+    )?;
+    let meta = case_metadata(
+        cp,
+        vec![("bounds_sigma".into(), format_number(r.bounds_sigma))],
+    );
+    let table = checks::table(&rows, &cp.case.id, &cp.case.sweep, meta);
+    let file = write_table(study_dir, cp, "checks.parquet", table, staging)?;
+    Ok(Some((file, rows)))
+}
+
+/// The manifest's solver entry of a spectral case with convergence figures `convergence`.
+pub fn solver_info(r: &ResolvedCase, convergence: &[ConvergenceBand]) -> SolverInfo {
+    let (method, order) = match r.method {
+        Method::Exact => ("exact".to_string(), None),
+        Method::Perturbation { order } => ("perturbation".to_string(), Some(order)),
+    };
+    SolverInfo {
+        method,
+        order,
+        strict: r.strict,
+        substeps: r.schedule.substeps,
+        internal_step_s: r.schedule.grid.step / r.schedule.substeps as f64,
+        integrator: "classical RK4 on a crossing-aware grid".into(),
+        convergence_every_s: order
+            .map(|_| crate::solve::perturbation::TERMS_EVERY as f64 * r.schedule.grid.step),
+        convergence: convergence
+            .iter()
+            .map(|b| BandInfo {
+                output: r.outputs[b.output].name.clone(),
+                lo_hz: b.lo_hz,
+                hi_hz: b.hi_hz,
+                ratios: b.ratios.clone(),
+                diverging: b.diverging,
+            })
+            .collect(),
+    }
+}
