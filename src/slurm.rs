@@ -47,6 +47,17 @@ pub fn shell_quote(s: &str) -> String {
     }
 }
 
+/// `STUDY… --out DIR` for a command line, each word quoted for the shell.
+pub fn study_args(studies: &[PathBuf], out: &Path) -> String {
+    let mut args: Vec<String> = studies
+        .iter()
+        .map(|p| shell_quote(&p.display().to_string()))
+        .collect();
+    args.push("--out".into());
+    args.push(shell_quote(&out.display().to_string()));
+    args.join(" ")
+}
+
 /// Checks the options (exit code 2 with what is valid).
 pub fn check(o: &SlurmOptions) -> Result<()> {
     if o.shards == 0 || o.shards > MAX_SHARDS {
@@ -138,13 +149,10 @@ pub fn prepare(o: &SlurmOptions, and_submit: bool) -> Result<()> {
 pub fn scripts(o: &SlurmOptions, program: &Path, cwd: &Path, has_mc: bool) -> Vec<Script> {
     let q = |p: &Path| shell_quote(&p.display().to_string());
     let logs = cwd.join(&o.out).join("slurm").join("logs");
-    let mut args: Vec<String> = o.studies.iter().map(|p| q(p)).collect();
-    args.push("--out".into());
-    args.push(q(&o.out));
+    let mut args = study_args(&o.studies, &o.out);
     if o.yes {
-        args.push("--yes".into());
+        args.push_str(" --yes");
     }
-    let args = args.join(" ");
     let header = |name: &str, array: bool| {
         let mut h = vec![
             "#!/bin/bash".to_string(),

@@ -2,18 +2,14 @@
 //! and its reduction to `history.parquet` (output, t, value) and
 //! `peaks.parquet` (output, quantity, max_abs, t_at_max) per case.
 
-use std::path::Path;
-
-use super::files::{case_metadata, key_columns, write_table};
+use super::files::{StudyFolder, case_metadata, key_columns};
 use super::outcome::CaseOutcome;
-use super::results::{self, HistoryResult};
+use super::results::{self, HistoryResult, Stored};
 use crate::case::HistoryCase;
 use crate::error::{Error, Result};
-use crate::plan::{CasePlan, Job};
+use crate::plan::CasePlan;
 use crate::solve::monte_carlo::simulate_profiles;
 use crate::solve::moving_force::respond;
-use crate::store::Staging;
-use crate::store::checkpoint::ReadOnly;
 use crate::store::manifest::{FileInfo, SolverInfo};
 use crate::store::parquet::{Column, Table};
 use crate::study::OutputTarget;
@@ -90,18 +86,15 @@ fn quantity_name(cp: &CasePlan, o: usize) -> &'static str {
 pub fn reduce(
     cp: &CasePlan,
     h: &HistoryCase,
-    jobs: &[Job],
-    reader: &ReadOnly,
-    study_dir: &Path,
-    staging: &Staging,
+    stored: Stored,
+    folder: &StudyFolder,
 ) -> Result<CaseOutcome> {
-    let key = &jobs[cp.main].key;
-    let values = results::load::<HistoryResult>(reader, key)?.history;
+    let values = stored.load::<HistoryResult>(cp.main)?.history;
     let grid = h.grid();
     let (times, n_out) = (grid.len(), h.outputs().len());
     if values.len() != times * n_out {
         return Err(results::corrupt(
-            key,
+            &stored.jobs[cp.main].key,
             "the history has the wrong size; run with --force to recompute".into(),
         ));
     }
@@ -125,13 +118,7 @@ pub fn reduce(
         columns: cols,
         metadata: meta(vec![("vbi_study.solver".into(), solver.clone())]),
     };
-    let mut files: Vec<FileInfo> = vec![write_table(
-        study_dir,
-        cp,
-        "history.parquet",
-        history,
-        staging,
-    )?];
+    let mut files: Vec<FileInfo> = vec![folder.write(cp, "history.parquet", history)?];
 
     let (mut max_abs, mut t_at) = (Vec::new(), Vec::new());
     let mut quantity = Vec::new();
@@ -170,7 +157,7 @@ pub fn reduce(
         columns: cols,
         metadata: meta(vec![("vbi_study.solver".into(), solver)]),
     };
-    files.push(write_table(study_dir, cp, "peaks.parquet", peaks, staging)?);
+    files.push(folder.write(cp, "peaks.parquet", peaks)?);
     Ok(CaseOutcome {
         files,
         ..CaseOutcome::default()

@@ -1,4 +1,4 @@
-//! Running a list of jobs on the rayon pool: largest first, each result
+//! Running a run's jobs on its rayon pool, a stage at a time: largest first, each result
 //! saved as it finishes, the step maps of a case tabulated once and shared
 //! by its FRF jobs, and a stop that lets the jobs in flight finish — on
 //! Ctrl-C, or on a failure to save (a solver failure stops only its job).
@@ -40,11 +40,14 @@ pub fn worker_pool(threads: usize) -> Result<rayon::ThreadPool> {
 /// need them and shared by the others.
 type SharedMaps = Arc<OnceLock<Option<StepMaps>>>;
 
-/// Runs jobs on the current rayon pool, saving each result as it finishes.
+/// Runs a run's jobs on its pool, stage by stage, saving each result as it finishes.
 pub struct Executor<'a> {
     plan: &'a Plan,
     store: &'a Checkpoints,
     bars: &'a Progress,
+    pool: &'a rayon::ThreadPool,
+    /// The run's jobs in all stages, for the count of those left on a stop.
+    total: usize,
     done: AtomicUsize,
     timings: Mutex<HashMap<usize, f64>>,
     failures: Mutex<Vec<(usize, Error)>>,
@@ -55,11 +58,19 @@ pub struct Executor<'a> {
 }
 
 impl<'a> Executor<'a> {
-    pub fn new(plan: &'a Plan, store: &'a Checkpoints, bars: &'a Progress) -> Self {
+    pub fn new(
+        plan: &'a Plan,
+        store: &'a Checkpoints,
+        bars: &'a Progress,
+        pool: &'a rayon::ThreadPool,
+        total: usize,
+    ) -> Self {
         Executor {
             plan,
             store,
             bars,
+            pool,
+            total,
             done: AtomicUsize::new(0),
             timings: Mutex::new(HashMap::new()),
             failures: Mutex::new(Vec::new()),
@@ -90,12 +101,23 @@ impl<'a> Executor<'a> {
         }
     }
 
+    /// Runs the jobs of a stage, then stops the run (an error) if a stop
+    /// was requested or a result could not be saved. A Monte Carlo batch
+    /// counts its samples against its owner case's entry in `bounds`.
+    pub fn run_stage(
+        &self,
+        jobs: &[usize],
+        bounds: &HashMap<(usize, usize), Bounds>,
+    ) -> Result<()> {
+        self.pool.install(|| self.run_all(jobs, bounds));
+        self.stop_if_interrupted()?;
+        self.stop_on_io_failure()
+    }
+
     /// Runs `jobs` (largest first, for balance; a case's FRF jobs next to
     /// each other, so few cases hold maps at once) until all are done, a
     /// stop is requested, or a job fails to save (then no new job starts).
-    /// A Monte Carlo batch counts its samples against its owner case's
-    /// entry in `bounds`.
-    pub fn run_all(&self, jobs: &[usize], bounds: &HashMap<(usize, usize), Bounds>) {
+    fn run_all(&self, jobs: &[usize], bounds: &HashMap<(usize, usize), Bounds>) {
         let is_frf = |j: usize| matches!(self.plan.jobs[j].kind, JobKind::Frf { .. });
         // Sort key: an FRF job takes its case's largest chunk cost, so the
         // smaller last chunk stays with its case.
@@ -191,7 +213,7 @@ impl<'a> Executor<'a> {
     }
 
     /// Stops the run if a result could not be saved.
-    pub fn stop_on_io_failure(&self) -> Result<()> {
+    fn stop_on_io_failure(&self) -> Result<()> {
         match self.io_failure() {
             Some(e) => {
                 self.bars.finish();
@@ -204,14 +226,14 @@ impl<'a> Executor<'a> {
         }
     }
 
-    /// Stops the run if Ctrl-C asked for it, saying how many of `total` jobs are left.
-    pub fn stop_if_interrupted(&self, total: usize) -> Result<()> {
+    /// Stops the run if Ctrl-C asked for it, saying how many jobs are left.
+    fn stop_if_interrupted(&self) -> Result<()> {
         if interrupt::requested() {
             self.bars.finish();
             let done = self.done();
             return Err(Error::Interrupted {
                 done,
-                left: total - done,
+                left: self.total - done,
             });
         }
         Ok(())

@@ -3,10 +3,10 @@
 //! into the case's folder.
 
 use serde_json::json;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::Result;
-use crate::plan::CasePlan;
+use crate::plan::{CasePlan, StudyPlan};
 use crate::store::manifest::FileInfo;
 use crate::store::parquet::{Column, Table, sweep_column};
 use crate::store::{Staging, sha256_hex};
@@ -60,22 +60,38 @@ pub fn case_metadata(cp: &CasePlan, extra: Vec<(String, String)>) -> Vec<(String
     m
 }
 
-/// Encodes a table and writes it atomically into the case's folder; what
-/// the manifest records of it.
-pub fn write_table(
-    study_dir: &Path,
-    cp: &CasePlan,
-    name: &str,
-    table: Table,
-    staging: &Staging,
-) -> Result<FileInfo> {
-    let rows = table.rows();
-    let bytes = table.to_parquet()?;
-    staging.write(&study_dir.join(&cp.case.id).join(name), &bytes)?;
-    Ok(FileInfo {
-        path: format!("{}/{name}", cp.case.id),
-        sha256: sha256_hex(&bytes),
-        rows,
-        bytes: bytes.len(),
-    })
+/// The folder a study's result files go to, each staged then renamed into place.
+#[derive(Debug)]
+pub struct StudyFolder<'a> {
+    pub dir: PathBuf,
+    pub staging: &'a Staging,
+}
+
+impl<'a> StudyFolder<'a> {
+    /// The folder of study `sp` in output folder `out`.
+    pub fn of(out: &Path, sp: &StudyPlan, staging: &'a Staging) -> Self {
+        StudyFolder {
+            dir: out.join(&sp.study.doc.name),
+            staging,
+        }
+    }
+
+    /// The folder of case `cp`'s files.
+    pub fn case_dir(&self, cp: &CasePlan) -> PathBuf {
+        self.dir.join(&cp.case.id)
+    }
+
+    /// Encodes a table and writes it atomically as file `name` of case
+    /// `cp`; what the manifest records of it.
+    pub fn write(&self, cp: &CasePlan, name: &str, table: Table) -> Result<FileInfo> {
+        let rows = table.rows();
+        let bytes = table.to_parquet()?;
+        self.staging.write(&self.case_dir(cp).join(name), &bytes)?;
+        Ok(FileInfo {
+            path: format!("{}/{name}", cp.case.id),
+            sha256: sha256_hex(&bytes),
+            rows,
+            bytes: bytes.len(),
+        })
+    }
 }

@@ -6,23 +6,25 @@
 
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use super::deterministic;
 use super::executor::{Executor, worker_pool};
+use super::files::StudyFolder;
 use super::merge;
 use super::monte_carlo;
 use super::outcome::CaseOutcome;
+use super::partition::by_stage;
 use super::progress::Progress;
 use super::provenance::{self, RunFacts};
+use super::results::Stored;
 use super::session::{Role, Session};
 use super::spectral::{self, Bounds};
 use super::summary::Summary;
 use crate::checks;
 use crate::error::{Error, Result};
-use crate::plan::{CaseModel, CasePlan, Job};
-use crate::store::checkpoint::ReadOnly;
-use crate::store::{Staging, layout};
+use crate::plan::{CaseModel, CasePlan};
+use crate::store::layout;
 
 /// Options of `run` and `merge`.
 #[derive(Debug, Clone)]
@@ -57,26 +59,24 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
         warnings: session.warnings.clone(),
         ..Default::default()
     };
+    let stored = Stored {
+        jobs: &plan.jobs,
+        reader: &session.reader,
+    };
+    let staging = session.store.staging();
 
     let bars = Progress::for_jobs(plan, &todo, opts.quiet);
     let pool = worker_pool(opts.threads)?;
-    let (mc_todo, spectral_todo): (Vec<usize>, Vec<usize>) = todo
-        .iter()
-        .partition(|&&j| plan.jobs[j].kind.is_monte_carlo());
-    let exec = Executor::new(plan, &session.store, &bars);
-
-    // Stage 1: mean and FRF jobs.
-    pool.install(|| exec.run_all(&spectral_todo, &HashMap::new()));
-    exec.stop_if_interrupted(todo.len())?;
-    exec.stop_on_io_failure()?;
+    let exec = Executor::new(plan, &session.store, &bars, &pool, todo.len());
+    let (spectral_todo, mc_todo) = by_stage(plan, &todo);
+    exec.run_stage(&spectral_todo, &HashMap::new())?;
 
     // Reduce every case whose jobs all have results.
     let todo_set: HashSet<usize> = todo.iter().copied().collect();
-    let staging = session.store.staging();
     let mut outcomes: Vec<Vec<Option<CaseOutcome>>> = Vec::new();
     let mut bounds: HashMap<(usize, usize), Bounds> = HashMap::new();
     for (si, sp) in plan.studies.iter().enumerate() {
-        let study_dir = opts.out.join(&sp.study.doc.name);
+        let folder = StudyFolder::of(&opts.out, sp, staging);
         let reduced = pool.install(|| {
             sp.cases
                 .par_iter()
@@ -84,7 +84,7 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
                     if !cp.reduced_jobs().all(|j| exec.available(&todo_set, j)) {
                         return Ok(None);
                     }
-                    reduce(cp, &plan.jobs, &session.reader, &study_dir, staging).map(Some)
+                    reduce(cp, stored, &folder).map(Some)
                 })
                 .collect::<Vec<_>>()
         });
@@ -100,14 +100,12 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
         outcomes.push(study);
     }
 
-    // Stage 2: Monte Carlo batches, counted against their case's bounds.
+    // Monte Carlo batches, counted against their case's bounds.
     let mc_ready: Vec<usize> = mc_todo
         .into_iter()
         .filter(|&j| bounds.contains_key(&plan.jobs[j].owner))
         .collect();
-    pool.install(|| exec.run_all(&mc_ready, &bounds));
-    exec.stop_if_interrupted(todo.len())?;
-    exec.stop_on_io_failure()?;
+    exec.run_stage(&mc_ready, &bounds)?;
     bars.finish();
     summary.jobs_run = exec.done();
     let have: HashSet<usize> = (0..plan.jobs.len())
@@ -122,20 +120,18 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
         jobs_reused: summary.jobs_skipped,
     };
     for (si, (sp, study_outcomes)) in plan.studies.iter().zip(outcomes).enumerate() {
-        let study_dir = opts.out.join(&sp.study.doc.name);
+        let folder = StudyFolder::of(&opts.out, sp, staging);
         let mut cases_info = Vec::new();
         let mut study_warnings = sp.study.warnings.clone();
         for (ci, (cp, outcome)) in sp.cases.iter().zip(study_outcomes).enumerate() {
             let Some(mut outcome) = outcome else { continue };
             if let CaseModel::Spectral(r) = &cp.model {
-                let reader = &session.reader;
                 if !cp.mc.is_empty() && cp.mc.iter().all(|j| have.contains(j)) {
-                    let (files, notes) =
-                        monte_carlo::reduce(cp, r, &plan.jobs, reader, &study_dir, staging)?;
+                    let (files, notes) = monte_carlo::reduce(cp, r, stored, &folder)?;
                     outcome.files.extend(files);
                     outcome.mc_notes = notes;
                 }
-                if let Some((file, rows)) = spectral::checks(cp, r, &study_dir, staging)? {
+                if let Some((file, rows)) = spectral::checks(cp, r, &folder)? {
                     outcome.files.push(file);
                     summary
                         .checks
@@ -154,20 +150,15 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
             }
             study_warnings.extend(cp.case.warnings.iter().cloned());
             study_warnings.extend(outcome.warnings.iter().cloned());
-            cases_info.push(provenance::case_info(
-                plan,
-                &session.reader,
-                &timings,
-                (si, ci),
-                cp,
-                outcome,
-            ));
+            let info =
+                provenance::case_info(plan, &session.reader, &timings, (si, ci), cp, outcome);
+            cases_info.push(info);
         }
         study_warnings.sort();
         study_warnings.dedup();
         let manifest = provenance::manifest(sp, &facts, study_warnings, cases_info);
-        staging.write(&layout::manifest(&study_dir), &manifest.to_json())?;
-        summary.study_dirs.push(study_dir);
+        staging.write(&layout::manifest(&folder.dir), &manifest.to_json())?;
+        summary.study_dirs.push(folder.dir);
     }
     summary.seconds = session.clock.elapsed().as_secs_f64();
     if !solver_errors.is_empty() {
@@ -180,15 +171,13 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
 /// batches also gives the bounds they count against.
 fn reduce(
     cp: &CasePlan,
-    jobs: &[Job],
-    reader: &ReadOnly,
-    study_dir: &Path,
-    staging: &Staging,
+    stored: Stored,
+    folder: &StudyFolder,
 ) -> Result<(CaseOutcome, Option<Bounds>)> {
     match &cp.model {
-        CaseModel::Spectral(r) => spectral::reduce(cp, r, jobs, reader, study_dir, staging),
+        CaseModel::Spectral(r) => spectral::reduce(cp, r, stored, folder),
         CaseModel::Deterministic(h) => {
-            deterministic::reduce(cp, h, jobs, reader, study_dir, staging).map(|o| (o, None))
+            deterministic::reduce(cp, h, stored, folder).map(|o| (o, None))
         }
     }
 }

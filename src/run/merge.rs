@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use super::partition::{Stage, assign};
 use crate::error::{Error, Result};
 use crate::plan::Plan;
-use crate::slurm::shell_quote;
+use crate::slurm::study_args;
 use crate::store::layout;
 
 /// Fails unless `out` holds job results (a sharded run has started there).
@@ -33,15 +33,7 @@ pub fn missing_jobs(plan: &Plan, missing: &[usize], paths: &[PathBuf], out: &Pat
                 .collect()
         })
         .unwrap_or_default();
-    let args = format!(
-        "{} --out {}",
-        paths
-            .iter()
-            .map(|p| shell_quote(&p.display().to_string()))
-            .collect::<Vec<_>>()
-            .join(" "),
-        shell_quote(&out.display().to_string())
-    );
+    let args = study_args(paths, out);
     let describe = |j: usize| {
         let job = &plan.jobs[j];
         format!(

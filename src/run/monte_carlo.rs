@@ -7,19 +7,16 @@
 
 use serde_json::json;
 use std::ops::Range;
-use std::path::Path;
 
-use super::files::{case_metadata, key_columns, write_table};
-use super::results::{self, McBatchResult};
+use super::files::{StudyFolder, case_metadata, key_columns};
+use super::results::{McBatchResult, Stored};
 use super::spectral::Bounds;
 use crate::case::ResolvedCase;
 use crate::error::{Error, Result};
-use crate::plan::{CasePlan, Job};
+use crate::plan::CasePlan;
 use crate::solve::monte_carlo::simulate;
 use crate::stats::Stencils;
 use crate::stats::ensemble::{self, Ensemble};
-use crate::store::Staging;
-use crate::store::checkpoint::ReadOnly;
 use crate::store::manifest::FileInfo;
 use crate::store::parquet::{Column, Table};
 use crate::study::format_number;
@@ -129,57 +126,106 @@ pub fn batch(
     })
 }
 
-/// Combines the Monte Carlo batches of case `cp` (model `r`) in batch
-/// order, so the result does not depend on which thread ran which batch,
-/// and writes its Monte Carlo files; with the notes of how many samples
-/// left the bounds.
+/// A case's batches combined in batch order, so the result does not
+/// depend on which thread ran which batch.
+struct Combined {
+    values: Ensemble,
+    rates: Ensemble,
+    /// Samples outside the bounds per output and time, and at some time per output.
+    outside: Vec<f64>,
+    ever: Vec<f64>,
+    /// Per output, every sample's largest and smallest value in sample order.
+    peaks: Vec<(Vec<f64>, Vec<f64>)>,
+    /// The first batch's kept histories.
+    paths: Vec<f64>,
+}
+
+impl Combined {
+    fn of(cp: &CasePlan, r: &ResolvedCase, stored: Stored) -> Result<Self> {
+        let points = r.outputs.len() * r.schedule.grid.len();
+        let n_out = r.outputs.len();
+        let mut c = Combined {
+            values: Ensemble::empty(points),
+            rates: Ensemble::empty(points),
+            outside: vec![0.0; points],
+            ever: vec![0.0; n_out],
+            peaks: vec![(Vec::new(), Vec::new()); n_out],
+            paths: Vec::new(),
+        };
+        for &j in &cp.mc {
+            let b: McBatchResult = stored.load(j)?;
+            c.values.merge(&b.values);
+            c.rates.merge(&b.rates);
+            for (o, x) in c.outside.iter_mut().zip(&b.outside) {
+                *o += x;
+            }
+            for (e, x) in c.ever.iter_mut().zip(&b.ever_outside) {
+                *e += x;
+            }
+            let nb = b.samples();
+            for (o, p) in c.peaks.iter_mut().enumerate() {
+                p.0.extend_from_slice(&b.peak_max[o * nb..(o + 1) * nb]);
+                p.1.extend_from_slice(&b.peak_min[o * nb..(o + 1) * nb]);
+            }
+            if c.paths.is_empty() {
+                c.paths = b.paths;
+            }
+        }
+        Ok(c)
+    }
+}
+
+/// Combines the Monte Carlo batches of case `cp` (model `r`) and writes its
+/// Monte Carlo files; with the notes of how many samples left the bounds.
 pub fn reduce(
     cp: &CasePlan,
     r: &ResolvedCase,
-    jobs: &[Job],
-    reader: &ReadOnly,
-    study_dir: &Path,
-    staging: &Staging,
+    stored: Stored,
+    folder: &StudyFolder,
 ) -> Result<(Vec<FileInfo>, Vec<String>)> {
-    let times = r.schedule.grid.len();
-    let n_out = r.outputs.len();
-    let mut values = Ensemble::empty(n_out * times);
-    let mut rates = Ensemble::empty(n_out * times);
-    let mut outside = vec![0.0; n_out * times];
-    let mut ever = vec![0.0; n_out];
-    // Per output, every sample's extremes in sample order; the kept histories.
-    let mut peaks: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); n_out];
-    let mut paths: Vec<f64> = Vec::new();
-    for &ji in &cp.mc {
-        let b: McBatchResult = results::load(reader, &jobs[ji].key)?;
-        values.merge(&b.values);
-        rates.merge(&b.rates);
-        for (o, x) in outside.iter_mut().zip(&b.outside) {
-            *o += x;
-        }
-        for (e, x) in ever.iter_mut().zip(&b.ever_outside) {
-            *e += x;
-        }
-        let nb = b.samples();
-        for (o, p) in peaks.iter_mut().enumerate() {
-            p.0.extend_from_slice(&b.peak_max[o * nb..(o + 1) * nb]);
-            p.1.extend_from_slice(&b.peak_min[o * nb..(o + 1) * nb]);
-        }
-        if paths.is_empty() {
-            paths = b.paths;
-        }
+    let c = Combined::of(cp, r, stored)?;
+    let count = c.values.count;
+    let names: Vec<String> = r.outputs.iter().map(|o| o.name.clone()).collect();
+    let notes = names
+        .iter()
+        .zip(&c.ever)
+        .map(|(n, e)| {
+            format!(
+                "case {}: {e} of {count} Monte Carlo samples of `{n}` leave μ ± {}σ at some time",
+                cp.case.id, r.bounds_sigma
+            )
+        })
+        .collect();
+    let mut files = vec![folder.write(cp, "mc.parquet", mc_table(cp, r, &names, &c))?];
+    let meta = || case_metadata(cp, vec![("samples".into(), format!("{count}"))]);
+    let peaks = Table {
+        columns: peaks_columns(cp, r, &c),
+        metadata: meta(),
+    };
+    files.push(folder.write(cp, "mc_peaks.parquet", peaks)?);
+    if let Some(columns) = paths_columns(cp, r, &c.paths) {
+        let paths = Table {
+            columns,
+            metadata: meta(),
+        };
+        files.push(folder.write(cp, "mc_paths.parquet", paths)?);
     }
-    let count = values.count;
-    let (sd, sd_rate) = (values.sd(), rates.sd());
-    let fraction: Vec<f64> = outside.iter().map(|x| x / count).collect();
+    Ok((files, notes))
+}
+
+/// `mc.parquet`: `output, t, mean, sd` per the contract, plus `outside`,
+/// the fraction of samples outside the spectral `μ ± κσ` at that time, and
+/// `sd_rate`, the standard deviation of the samples' time derivative.
+fn mc_table(cp: &CasePlan, r: &ResolvedCase, names: &[String], c: &Combined) -> Table {
+    let (times, n_out) = (r.schedule.grid.len(), r.outputs.len());
+    let count = c.values.count;
     let mc = r
         .monte_carlo
         .as_ref()
         .expect("a case with Monte Carlo jobs has the block");
-    let names: Vec<String> = r.outputs.iter().map(|o| o.name.clone()).collect();
-    let ever_map: serde_json::Map<String, serde_json::Value> = names
+    let ever: serde_json::Map<String, serde_json::Value> = names
         .iter()
-        .zip(&ever)
+        .zip(&c.ever)
         .map(|(n, e)| (n.clone(), json!(e / count)))
         .collect();
     let mut columns = key_columns(cp, times);
@@ -188,12 +234,15 @@ pub fn reduce(
             "t".to_string(),
             Column::Float64(r.schedule.grid.times().repeat(n_out)),
         ),
-        ("mean".to_string(), Column::Float64(values.mean)),
-        ("sd".to_string(), Column::Float64(sd)),
-        ("outside".to_string(), Column::Float64(fraction)),
-        ("sd_rate".to_string(), Column::Float64(sd_rate)),
+        ("mean".to_string(), Column::Float64(c.values.mean.clone())),
+        ("sd".to_string(), Column::Float64(c.values.sd())),
+        (
+            "outside".to_string(),
+            Column::Float64(c.outside.iter().map(|x| x / count).collect()),
+        ),
+        ("sd_rate".to_string(), Column::Float64(c.rates.sd())),
     ]);
-    let table = Table {
+    Table {
         columns,
         metadata: case_metadata(
             cp,
@@ -205,83 +254,61 @@ pub fn reduce(
                 ("bounds_sigma".into(), format_number(r.bounds_sigma)),
                 (
                     "outside_ever".into(),
-                    serde_json::Value::Object(ever_map).to_string(),
+                    serde_json::Value::Object(ever).to_string(),
                 ),
             ],
         ),
-    };
-    let mut files = vec![write_table(study_dir, cp, "mc.parquet", table, staging)?];
-    let meta = || case_metadata(cp, vec![("samples".into(), format!("{count}"))]);
+    }
+}
 
-    let per = count as usize;
+/// `mc_peaks.parquet`'s columns: every sample's extremes per output.
+fn peaks_columns(cp: &CasePlan, r: &ResolvedCase, c: &Combined) -> Vec<(String, Column)> {
+    let per = c.values.count as usize;
     let mut columns = key_columns(cp, per);
     let sample: Vec<f64> = (0..per).map(|s| s as f64).collect();
     columns.extend([
-        ("sample".to_string(), Column::Float64(sample.repeat(n_out))),
+        (
+            "sample".to_string(),
+            Column::Float64(sample.repeat(r.outputs.len())),
+        ),
         (
             "max".to_string(),
-            Column::Float64(peaks.iter().flat_map(|p| p.0.clone()).collect()),
+            Column::Float64(c.peaks.iter().flat_map(|p| p.0.clone()).collect()),
         ),
         (
             "min".to_string(),
-            Column::Float64(peaks.iter().flat_map(|p| p.1.clone()).collect()),
+            Column::Float64(c.peaks.iter().flat_map(|p| p.1.clone()).collect()),
         ),
     ]);
-    let table = Table {
-        columns,
-        metadata: meta(),
-    };
-    files.push(write_table(
-        study_dir,
-        cp,
-        "mc_peaks.parquet",
-        table,
-        staging,
-    )?);
+    columns
+}
 
-    // `paths[(o * times + k) * keep + p]` → long rows output, sample, t.
+/// `mc_paths.parquet`'s columns, long rows output, sample, t from
+/// `paths[(o * times + k) * keep + p]`; `None` when no history is kept.
+fn paths_columns(cp: &CasePlan, r: &ResolvedCase, paths: &[f64]) -> Option<Vec<(String, Column)>> {
+    let (times, n_out) = (r.schedule.grid.len(), r.outputs.len());
     let keep = paths.len() / (n_out * times).max(1);
-    if keep > 0 {
-        let t_grid = r.schedule.grid.times();
-        let mut columns = key_columns(cp, keep * times);
-        let mut sample = Vec::with_capacity(n_out * keep * times);
-        let mut t = Vec::with_capacity(sample.capacity());
-        let mut value = Vec::with_capacity(sample.capacity());
-        for o in 0..n_out {
-            for p in 0..keep {
-                for (k, &tk) in t_grid.iter().enumerate() {
-                    sample.push(p as f64);
-                    t.push(tk);
-                    value.push(paths[(o * times + k) * keep + p]);
-                }
+    if keep == 0 {
+        return None;
+    }
+    let t_grid = r.schedule.grid.times();
+    let mut columns = key_columns(cp, keep * times);
+    let mut sample = Vec::with_capacity(n_out * keep * times);
+    let mut t = Vec::with_capacity(sample.capacity());
+    let mut value = Vec::with_capacity(sample.capacity());
+    for o in 0..n_out {
+        for p in 0..keep {
+            for (k, &tk) in t_grid.iter().enumerate() {
+                sample.push(p as f64);
+                t.push(tk);
+                value.push(paths[(o * times + k) * keep + p]);
             }
         }
-        columns.extend([
-            ("sample".to_string(), Column::Float64(sample)),
-            ("t".to_string(), Column::Float64(t)),
-            ("value".to_string(), Column::Float64(value)),
-        ]);
-        let table = Table {
-            columns,
-            metadata: meta(),
-        };
-        files.push(write_table(
-            study_dir,
-            cp,
-            "mc_paths.parquet",
-            table,
-            staging,
-        )?);
     }
-    let notes = names
-        .iter()
-        .zip(&ever)
-        .map(|(n, e)| {
-            format!(
-                "case {}: {e} of {count} Monte Carlo samples of `{n}` leave μ ± {}σ at some time",
-                cp.case.id, r.bounds_sigma
-            )
-        })
-        .collect();
-    Ok((files, notes))
+    columns.extend([
+        ("sample".to_string(), Column::Float64(sample)),
+        ("t".to_string(), Column::Float64(t)),
+        ("value".to_string(), Column::Float64(value)),
+    ]);
+    Some(columns)
 }

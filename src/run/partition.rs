@@ -115,6 +115,12 @@ pub fn in_stage(kind: &JobKind, stage: Stage) -> bool {
     }
 }
 
+/// Jobs `jobs` of `plan` by stage: (spectral, Monte Carlo), each in the given order.
+pub fn by_stage(plan: &Plan, jobs: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    jobs.iter()
+        .partition(|&&j| in_stage(&plan.jobs[j].kind, Stage::Spectral))
+}
+
 /// The shard of every job of `plan` (indices into `plan.jobs`). Each stage
 /// is split on its own by [`balance`], so the assignment depends only on
 /// the graph (never on which jobs are done) and every shard agrees on it.

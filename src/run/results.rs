@@ -11,6 +11,7 @@
 use std::path::PathBuf;
 
 use crate::error::{Error, Result};
+use crate::plan::Job;
 use crate::stats::{Ensemble, RateShares};
 use crate::store::Blob;
 use crate::store::checkpoint::ReadOnly;
@@ -22,9 +23,19 @@ pub trait JobResult: Sized {
     fn from_blob(blob: Blob) -> Result<Self, String>;
 }
 
-/// The verified result of finished job `key`.
-pub fn load<R: JobResult>(reader: &ReadOnly, key: &str) -> Result<R> {
-    R::from_blob(reader.load(key)?).map_err(|message| corrupt(key, message))
+/// The stored results of a plan's jobs.
+#[derive(Debug, Clone, Copy)]
+pub struct Stored<'a> {
+    pub jobs: &'a [Job],
+    pub reader: &'a ReadOnly,
+}
+
+impl Stored<'_> {
+    /// The verified result of finished job `job` (an index into the plan's jobs).
+    pub fn load<R: JobResult>(&self, job: usize) -> Result<R> {
+        let key = &self.jobs[job].key;
+        R::from_blob(self.reader.load(key)?).map_err(|message| corrupt(key, message))
+    }
 }
 
 /// The error of job `key`'s stored result that is not what its reader

@@ -13,9 +13,10 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 
 use super::executor::{Executor, worker_pool};
-use super::partition::{Shard, Stage, assign, in_stage};
+use super::partition::{Shard, Stage, assign, by_stage, in_stage};
 use super::progress::Progress;
 use super::provenance::now_rfc3339;
+use super::results::Stored;
 use super::session::{Role, Session};
 use super::spectral;
 use super::summary::ShardSummary;
@@ -58,15 +59,15 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
 
     let bars = Progress::for_jobs(plan, &todo, opts.quiet);
     let pool = worker_pool(opts.threads)?;
-    let (mc_todo, spectral_todo): (Vec<usize>, Vec<usize>) = todo
-        .iter()
-        .partition(|&&j| plan.jobs[j].kind.is_monte_carlo());
-    let exec = Executor::new(plan, &session.store, &bars);
-    pool.install(|| exec.run_all(&spectral_todo, &HashMap::new()));
-    exec.stop_if_interrupted(todo.len())?;
-    exec.stop_on_io_failure()?;
+    let exec = Executor::new(plan, &session.store, &bars, &pool, todo.len());
+    let (spectral_todo, mc_todo) = by_stage(plan, &todo);
+    exec.run_stage(&spectral_todo, &HashMap::new())?;
 
     // Bounds of every case this shard has batches of, once per case.
+    let stored = Stored {
+        jobs: &plan.jobs,
+        reader: &session.reader,
+    };
     let mut cases: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
     for &j in &mc_todo {
         cases.entry(plan.jobs[j].owner).or_default().push(j);
@@ -83,7 +84,7 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
             .filter(|&j| !matches!(session.reader.state(&plan.jobs[j].key), JobState::Done(_)))
             .count();
         if missing == 0 {
-            let b = pool.install(|| spectral::case_bounds(cp, r, &plan.jobs, &session.reader))?;
+            let b = pool.install(|| spectral::case_bounds(cp, r, stored))?;
             bounds.insert(o, b);
         } else {
             waiting.push(format!(
@@ -98,9 +99,7 @@ pub fn run_shard(paths: &[PathBuf], opts: &ShardOptions) -> Result<ShardSummary>
         .into_iter()
         .filter(|j| bounds.contains_key(&plan.jobs[*j].owner))
         .collect();
-    pool.install(|| exec.run_all(&mc_ready, &bounds));
-    exec.stop_if_interrupted(todo.len())?;
-    exec.stop_on_io_failure()?;
+    exec.run_stage(&mc_ready, &bounds)?;
     bars.finish();
     summary.jobs_run = exec.done();
     summary.seconds = session.clock.elapsed().as_secs_f64();

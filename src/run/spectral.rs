@@ -6,22 +6,19 @@
 use rayon::prelude::*;
 use serde_json::json;
 use std::ops::Range;
-use std::path::Path;
 
-use super::files::{case_metadata, key_columns, write_table};
+use super::files::{StudyFolder, case_metadata, key_columns};
 use super::outcome::CaseOutcome;
-use super::results::{self, FrfChunkResult, MeanResult};
+use super::results::{self, FrfChunkResult, MeanResult, Stored};
 use crate::case::ResolvedCase;
 use crate::checks::{self, CheckRow};
 use crate::error::{Error, Result};
-use crate::plan::{CasePlan, Job, JobKind};
+use crate::plan::{CasePlan, JobKind};
 use crate::solve::{FrfChunk, Method, PerturbationFigures, StepMaps, solve_chunk, solve_mean};
 use crate::stats::{
     ConvergenceBand, Stencils, bounds, convergence_bands, epsd, rate_shares, rate_statistics,
     variance_share,
 };
-use crate::store::Staging;
-use crate::store::checkpoint::ReadOnly;
 use crate::store::manifest::{BandInfo, FileInfo, SolverInfo};
 use crate::store::parquet::{Column, Table};
 use crate::study::format_number;
@@ -116,15 +113,12 @@ pub struct Bounds {
 
 /// The results of `cp`'s FRF jobs in job order, read (and hash-checked) on
 /// the pool: callers sum them in this order, so the same bits.
-fn frf_results(cp: &CasePlan, jobs: &[Job], reader: &ReadOnly) -> Result<Vec<FrfChunkResult>> {
-    cp.frf
-        .par_iter()
-        .map(|&ji| results::load(reader, &jobs[ji].key))
-        .collect()
+fn frf_results(cp: &CasePlan, stored: Stored) -> Result<Vec<FrfChunkResult>> {
+    cp.frf.par_iter().map(|&j| stored.load(j)).collect()
 }
 
 /// σ² at every output and time: the chunks' shares summed in chunk order.
-fn variance(r: &ResolvedCase, chunks: &[FrfChunkResult]) -> Vec<f64> {
+fn summed_variance(r: &ResolvedCase, chunks: &[FrfChunkResult]) -> Vec<f64> {
     let mut variance = vec![0.0; r.outputs.len() * r.schedule.grid.len()];
     for c in chunks {
         for (v, s) in variance.iter_mut().zip(&c.variance) {
@@ -146,78 +140,125 @@ fn sd_and_bounds(r: &ResolvedCase, mean: &[f64], variance: &[f64]) -> (Vec<f64>,
 /// The bounds of a case from its stored mean and FRF results, with the
 /// arithmetic of [`reduce`] (so the same bits): what a shard's Monte Carlo
 /// batches count against without the case's files.
-pub fn case_bounds(
-    cp: &CasePlan,
-    r: &ResolvedCase,
-    jobs: &[Job],
-    reader: &ReadOnly,
-) -> Result<Bounds> {
-    let mean: MeanResult = results::load(reader, &jobs[cp.main].key)?;
-    let chunks = frf_results(cp, jobs, reader)?;
-    Ok(sd_and_bounds(r, &mean.mean, &variance(r, &chunks)).1)
+pub fn case_bounds(cp: &CasePlan, r: &ResolvedCase, stored: Stored) -> Result<Bounds> {
+    let mean: MeanResult = stored.load(cp.main)?;
+    let chunks = frf_results(cp, stored)?;
+    Ok(sd_and_bounds(r, &mean.mean, &summed_variance(r, &chunks)).1)
 }
 
-/// Assembles and writes the result files of spectral case `cp` (model `r`)
-/// into `study_dir/<case id>/`; with the bounds when the case has Monte
-/// Carlo batches to count against them.
+/// Assembles and writes the result files of spectral case `cp` (model `r`);
+/// with the bounds when the case has Monte Carlo batches to count against them.
 pub fn reduce(
     cp: &CasePlan,
     r: &ResolvedCase,
-    jobs: &[Job],
-    reader: &ReadOnly,
-    study_dir: &Path,
-    staging: &Staging,
+    stored: Stored,
+    folder: &StudyFolder,
 ) -> Result<(CaseOutcome, Option<Bounds>)> {
-    let times = r.schedule.grid.len();
-    let n_out = r.outputs.len();
-    let amplitude = r.spectrum.amplitude();
-    let mean = results::load::<MeanResult>(reader, &jobs[cp.main].key)?.mean;
-    let chunks = frf_results(cp, jobs, reader)?;
+    let mean = stored.load::<MeanResult>(cp.main)?.mean;
+    let chunks = frf_results(cp, stored)?;
+    let variance = summed_variance(r, &chunks);
+    let sums = Sums::of(cp, r, stored, &chunks)?;
+    let (sd, bounds) = sd_and_bounds(r, &mean, &variance);
+    let kept = (!cp.mc.is_empty()).then(|| bounds.clone());
+    let convergence = convergence_bands(&sums.figures);
+    let warnings = convergence_warnings(cp, r, &convergence);
+    let moments = moments_table(cp, r, mean, sd, bounds, &variance, &sums.rate);
+    let epsd = epsd_table(cp, r, sums.epsd);
+    let (moments, epsd) = rayon::join(
+        || folder.write(cp, "moments.parquet", moments),
+        || folder.write(cp, "epsd.parquet", epsd),
+    );
+    let outcome = CaseOutcome {
+        files: vec![moments?, epsd?],
+        convergence,
+        warnings,
+        ..CaseOutcome::default()
+    };
+    Ok((outcome, kept))
+}
 
-    let te = r.epsd_times();
-    let nf = r.freqs.len();
-    let variance = variance(r, &chunks);
-    // λ2, E[XẊ], λ1 of the derivative (stats::rate), summed like σ².
-    let mut rate = [(); 3].map(|_| vec![0.0; n_out * times]);
-    let mut epsd = vec![0.0; n_out * te.len() * nf];
-    let mut figures = Vec::new();
-    for (&ji, c) in cp.frf.iter().zip(&chunks) {
-        let job = &jobs[ji];
-        let JobKind::Frf { range, .. } = &job.kind else {
-            unreachable!("a case's `frf` jobs are FRF chunks")
-        };
-        for (sum, share) in rate
-            .iter_mut()
-            .zip([&c.rate.lambda2, &c.rate.cross, &c.rate.lambda1])
-        {
-            for (v, s) in sum.iter_mut().zip(share) {
-                *v += s;
-            }
-        }
-        let l = range.len();
-        for o in 0..n_out {
-            for k in 0..te.len() {
-                let src = (o * te.len() + k) * l;
-                let dst = (o * te.len() + k) * nf + range.start;
-                for (d, s) in epsd[dst..dst + l].iter_mut().zip(&c.epsd[src..src + l]) {
-                    *d = amplitude * s;
+/// What a case's FRF chunks add up to besides σ².
+struct Sums {
+    /// λ2, E[XẊ], λ1 of the derivative (stats::rate), summed like σ².
+    rate: [Vec<f64>; 3],
+    /// The whole EPSD, scaled to the case's spectrum:
+    /// `epsd[(o * epsd_times + k) * freqs + j]`.
+    epsd: Vec<f64>,
+    /// Each chunk's perturbation figures (none for an exact solve).
+    figures: Vec<PerturbationFigures>,
+}
+
+impl Sums {
+    fn of(
+        cp: &CasePlan,
+        r: &ResolvedCase,
+        stored: Stored,
+        chunks: &[FrfChunkResult],
+    ) -> Result<Self> {
+        let (times, n_out) = (r.schedule.grid.len(), r.outputs.len());
+        let amplitude = r.spectrum.amplitude();
+        let te = r.epsd_times().len();
+        let nf = r.freqs.len();
+        let mut rate = [(); 3].map(|_| vec![0.0; n_out * times]);
+        let mut epsd = vec![0.0; n_out * te * nf];
+        let mut figures = Vec::new();
+        for (&ji, c) in cp.frf.iter().zip(chunks) {
+            let job = &stored.jobs[ji];
+            let JobKind::Frf { range, .. } = &job.kind else {
+                unreachable!("a case's `frf` jobs are FRF chunks")
+            };
+            for (sum, share) in
+                rate.iter_mut()
+                    .zip([&c.rate.lambda2, &c.rate.cross, &c.rate.lambda1])
+            {
+                for (v, s) in sum.iter_mut().zip(share) {
+                    *v += s;
                 }
             }
+            let l = range.len();
+            for o in 0..n_out {
+                for k in 0..te {
+                    let src = (o * te + k) * l;
+                    let dst = (o * te + k) * nf + range.start;
+                    for (d, s) in epsd[dst..dst + l].iter_mut().zip(&c.epsd[src..src + l]) {
+                        *d = amplitude * s;
+                    }
+                }
+            }
+            if let Method::Perturbation { order } = r.method {
+                let term_max = c
+                    .required_term_max()
+                    .map_err(|m| results::corrupt(&job.key, m))?;
+                figures.push(PerturbationFigures {
+                    order,
+                    outputs: n_out,
+                    freqs_hz: r.freqs.hz[range.clone()].to_vec(),
+                    term_max: term_max.to_vec(),
+                });
+            }
         }
-        if let Method::Perturbation { order } = r.method {
-            let term_max = c
-                .required_term_max()
-                .map_err(|m| results::corrupt(&job.key, m))?;
-            figures.push(PerturbationFigures {
-                order,
-                outputs: n_out,
-                freqs_hz: r.freqs.hz[range.clone()].to_vec(),
-                term_max: term_max.to_vec(),
-            });
-        }
+        Ok(Sums {
+            rate,
+            epsd,
+            figures,
+        })
     }
-    let (sd, bounds) = sd_and_bounds(r, &mean, &variance);
-    let [l2, cross, l1] = &rate;
+}
+
+/// `moments.parquet`: per output and time μ, σ, the bounds and the
+/// derivative's σ, correlation and bandwidth.
+fn moments_table(
+    cp: &CasePlan,
+    r: &ResolvedCase,
+    mean: Vec<f64>,
+    sd: Vec<f64>,
+    bounds: Bounds,
+    variance: &[f64],
+    rate: &[Vec<f64>; 3],
+) -> Table {
+    let (times, n_out) = (r.schedule.grid.len(), r.outputs.len());
+    let amplitude = r.spectrum.amplitude();
+    let [l2, cross, l1] = rate;
     let (sd_rate, (corr_rate, bandwidth)): (Vec<f64>, (Vec<f64>, Vec<f64>)) = (0..n_out * times)
         .map(|i| {
             let (s, rho, q) = rate_statistics(
@@ -229,28 +270,12 @@ pub fn reduce(
             (s, (rho, q))
         })
         .unzip();
-    let kept = (!cp.mc.is_empty()).then(|| bounds.clone());
-    let convergence = convergence_bands(&figures);
-    let warnings = convergence_warnings(cp, r, &convergence);
-
-    let epsd_units: serde_json::Map<String, serde_json::Value> = r
-        .outputs
-        .iter()
-        .map(|o| (o.name.clone(), json!(format!("({})^2/Hz", o.unit))))
-        .collect();
-
-    let t_grid = r.schedule.grid.times();
-    let rows = n_out * times;
-    let mut moments = Table {
-        columns: key_columns(cp, times),
-        metadata: case_metadata(
-            cp,
-            vec![("bounds_sigma".into(), format_number(r.bounds_sigma))],
+    let mut columns = key_columns(cp, times);
+    columns.extend([
+        (
+            "t".to_string(),
+            Column::Float64(r.schedule.grid.times().repeat(n_out)),
         ),
-    };
-    debug_assert_eq!(moments.rows(), rows);
-    moments.columns.extend([
-        ("t".to_string(), Column::Float64(t_grid.repeat(n_out))),
         ("mean".to_string(), Column::Float64(mean)),
         ("sd".to_string(), Column::Float64(sd)),
         ("lower".to_string(), Column::Float64(bounds.lower)),
@@ -259,22 +284,27 @@ pub fn reduce(
         ("corr_rate".to_string(), Column::Float64(corr_rate)),
         ("bandwidth".to_string(), Column::Float64(bandwidth)),
     ]);
-
-    let mut epsd_table = Table {
-        columns: key_columns(cp, te.len() * nf),
+    Table {
+        columns,
         metadata: case_metadata(
             cp,
-            vec![(
-                "epsd_units".into(),
-                serde_json::Value::Object(epsd_units).to_string(),
-            )],
+            vec![("bounds_sigma".into(), format_number(r.bounds_sigma))],
         ),
-    };
+    }
+}
+
+/// `epsd.parquet`: the EPSD per output, EPSD time and frequency.
+fn epsd_table(cp: &CasePlan, r: &ResolvedCase, epsd: Vec<f64>) -> Table {
+    let n_out = r.outputs.len();
+    let te = r.epsd_times();
+    let nf = r.freqs.len();
+    let t_grid = r.schedule.grid.times();
     let t_epsd: Vec<f64> = te
         .iter()
         .flat_map(|&n| std::iter::repeat_n(t_grid[n], nf))
         .collect();
-    epsd_table.columns.extend([
+    let mut columns = key_columns(cp, te.len() * nf);
+    columns.extend([
         ("t".to_string(), Column::Float64(t_epsd.repeat(n_out))),
         (
             "f_hz".to_string(),
@@ -282,18 +312,21 @@ pub fn reduce(
         ),
         ("epsd".to_string(), Column::Float64(epsd)),
     ]);
-
-    let (moments, epsd) = rayon::join(
-        || write_table(study_dir, cp, "moments.parquet", moments, staging),
-        || write_table(study_dir, cp, "epsd.parquet", epsd_table, staging),
-    );
-    let outcome = CaseOutcome {
-        files: vec![moments?, epsd?],
-        convergence,
-        warnings,
-        ..CaseOutcome::default()
-    };
-    Ok((outcome, kept))
+    let units: serde_json::Map<String, serde_json::Value> = r
+        .outputs
+        .iter()
+        .map(|o| (o.name.clone(), json!(format!("({})^2/Hz", o.unit))))
+        .collect();
+    Table {
+        columns,
+        metadata: case_metadata(
+            cp,
+            vec![(
+                "epsd_units".into(),
+                serde_json::Value::Object(units).to_string(),
+            )],
+        ),
+    }
 }
 
 /// One line per output whose series diverges in some band, naming the band
@@ -338,23 +371,18 @@ fn convergence_warnings(
 pub fn checks(
     cp: &CasePlan,
     r: &ResolvedCase,
-    study_dir: &Path,
-    staging: &Staging,
+    folder: &StudyFolder,
 ) -> Result<Option<(FileInfo, Vec<CheckRow>)>> {
     if cp.case.doc.checks.is_none() {
         return Ok(None);
     }
-    let rows = checks::evaluate_case(
-        &cp.case.doc,
-        &r.system.static_loads,
-        &study_dir.join(&cp.case.id),
-    )?;
+    let rows = checks::evaluate_case(&cp.case.doc, &r.system.static_loads, &folder.case_dir(cp))?;
     let meta = case_metadata(
         cp,
         vec![("bounds_sigma".into(), format_number(r.bounds_sigma))],
     );
     let table = checks::table(&rows, &cp.case.id, &cp.case.sweep, meta);
-    let file = write_table(study_dir, cp, "checks.parquet", table, staging)?;
+    let file = folder.write(cp, "checks.parquet", table)?;
     Ok(Some((file, rows)))
 }
 

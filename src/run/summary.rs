@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use super::partition::{Shard, Stage};
-use crate::slurm::shell_quote;
+use crate::slurm::study_args;
 
 /// What a run or merge did.
 #[derive(Debug, Clone, Default)]
@@ -90,7 +90,7 @@ impl ShardSummary {
     ) -> String {
         format!(
             "shard {shard} ({} stage): {} of the graph's {} jobs ({} run, {} already done) in {:.2} s on {} thread{}\n\
-             when every shard has finished: vbi-study merge {} --out {}\n",
+             when every shard has finished: vbi-study merge {}\n",
             stage.name(),
             self.jobs_shard,
             self.jobs_graph,
@@ -99,12 +99,7 @@ impl ShardSummary {
             self.seconds,
             threads,
             if threads == 1 { "" } else { "s" },
-            studies
-                .iter()
-                .map(|p| shell_quote(&p.display().to_string()))
-                .collect::<Vec<_>>()
-                .join(" "),
-            shell_quote(&out.display().to_string())
+            study_args(studies, out)
         )
     }
 }
