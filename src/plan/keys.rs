@@ -61,14 +61,14 @@ fn common_parts(doc: &StudyDoc, r: &ResolvedCase) -> Value {
     parts
 }
 
-pub(crate) fn mean_parts(doc: &StudyDoc, r: &ResolvedCase) -> Value {
+pub(super) fn mean_parts(doc: &StudyDoc, r: &ResolvedCase) -> Value {
     let mut p = common_parts(doc, r);
     p["job"] = json!("mean");
     p["gravity"] = json!(doc.gravity);
     p
 }
 
-pub(crate) fn frf_parts(doc: &StudyDoc, r: &ResolvedCase, range: &Range<usize>) -> Value {
+pub(super) fn frf_parts(doc: &StudyDoc, r: &ResolvedCase, range: &Range<usize>) -> Value {
     let mut p = common_parts(doc, r);
     p["job"] = json!("frf");
     p["method"] = match r.method {
@@ -82,7 +82,7 @@ pub(crate) fn frf_parts(doc: &StudyDoc, r: &ResolvedCase, range: &Range<usize>) 
     p
 }
 
-pub(crate) fn mc_parts(doc: &StudyDoc, r: &ResolvedCase, samples: &Range<u64>) -> Value {
+pub(super) fn mc_parts(doc: &StudyDoc, r: &ResolvedCase, samples: &Range<u64>) -> Value {
     let mut p = common_parts(doc, r);
     p["job"] = json!("mc");
     p["gravity"] = json!(doc.gravity);
@@ -98,7 +98,7 @@ pub(crate) fn mc_parts(doc: &StudyDoc, r: &ResolvedCase, samples: &Range<u64>) -
     p
 }
 
-pub(crate) fn history_parts(doc: &StudyDoc, h: &HistoryCase) -> Value {
+pub(super) fn history_parts(doc: &StudyDoc, h: &HistoryCase) -> Value {
     let targets = output_targets(doc);
     let mut p = json!({
         "key_format": KEY_FORMAT,

@@ -8,9 +8,9 @@
 //! class, safety factor or `bounds_sigma` share their FRF solves (those
 //! only rescale or shift the result).
 //!
-//! [`build`] makes the graph ([`graph`], of [`job`]s), [`pending`] says
-//! which jobs a store lacks, and [`describe`] is the `plan` command's
-//! listing of both.
+//! [`build()`] makes the graph ([`graph`], of [`job`]s), [`pending()`]
+//! says which jobs a store lacks, and [`describe()`] is the `plan`
+//! command's listing of both.
 
 pub mod build;
 pub mod describe;

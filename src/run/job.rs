@@ -13,7 +13,7 @@ use crate::store::Blob;
 /// What a job may need besides its case: the case's step maps (an exact
 /// FRF chunk, when the case tabulates them) and its spectral bounds (a
 /// Monte Carlo batch).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub struct Inputs<'a> {
     pub maps: Option<&'a StepMaps>,
     pub bounds: Option<&'a Bounds>,

@@ -179,7 +179,7 @@ pub fn reduce(
 
 /// What a case's FRF chunks add up to besides σ².
 struct Sums {
-    /// λ2, E[XẊ], λ1 of the derivative (stats::rate), summed like σ².
+    /// `λ2`, `E[XẊ]`, `λ1` of the derivative ([`crate::stats::rate`]), summed like σ².
     rate: [Vec<f64>; 3],
     /// The whole EPSD, scaled to the case's spectrum:
     /// `epsd[(o * epsd_times + k) * freqs + j]`.
