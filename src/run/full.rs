@@ -21,6 +21,7 @@ use super::results::Stored;
 use super::session::{Role, Session};
 use super::spectral::{self, Bounds};
 use super::summary::Summary;
+use crate::case::ResolvedCase;
 use crate::checks;
 use crate::error::{Error, Result};
 use crate::plan::{CaseModel, CasePlan};
@@ -77,14 +78,13 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
     let mut bounds: HashMap<(usize, usize), Bounds> = HashMap::new();
     for (si, sp) in plan.studies.iter().enumerate() {
         let folder = StudyFolder::of(&opts.out, sp, staging);
+        // Every case is reduced before the first failure (in case order) stops the run.
         let reduced = pool.install(|| {
             sp.cases
                 .par_iter()
                 .map(|cp| {
-                    if !cp.reduced_jobs().all(|j| exec.available(&todo_set, j)) {
-                        return Ok(None);
-                    }
-                    reduce(cp, stored, &folder).map(Some)
+                    let ready = cp.reduced_jobs().all(|j| exec.available(&todo_set, j));
+                    ready.then(|| reduce(cp, stored, &folder)).transpose()
                 })
                 .collect::<Vec<_>>()
         });
@@ -126,17 +126,10 @@ pub fn run(paths: &[PathBuf], opts: &RunOptions) -> Result<Summary> {
         for (ci, (cp, outcome)) in sp.cases.iter().zip(study_outcomes).enumerate() {
             let Some(mut outcome) = outcome else { continue };
             if let CaseModel::Spectral(r) = &cp.model {
-                if !cp.mc.is_empty() && cp.mc.iter().all(|j| have.contains(j)) {
-                    let (files, notes) = monte_carlo::reduce(cp, r, stored, &folder)?;
-                    outcome.files.extend(files);
-                    outcome.mc_notes = notes;
-                }
-                if let Some((file, rows)) = spectral::checks(cp, r, &folder)? {
-                    outcome.files.push(file);
-                    summary
-                        .checks
-                        .push(checks::render(&sp.study.doc.name, &cp.case.id, &rows));
-                    outcome.checks = rows;
+                let mc_done = !cp.mc.is_empty() && cp.mc.iter().all(|j| have.contains(j));
+                if complete(cp, r, &mut outcome, mc_done, stored, &folder)? {
+                    let table = checks::render(&sp.study.doc.name, &cp.case.id, &outcome.checks);
+                    summary.checks.push(table);
                 }
             }
             for w in &outcome.warnings {
@@ -180,6 +173,30 @@ fn reduce(
             deterministic::reduce(cp, h, stored, folder).map(|o| (o, None))
         }
     }
+}
+
+/// Adds to a reduced spectral case what needs the later stages: its Monte
+/// Carlo files when `mc_done` (every batch has a result), then its checks
+/// (which read them); whether the case has checks.
+fn complete(
+    cp: &CasePlan,
+    r: &ResolvedCase,
+    outcome: &mut CaseOutcome,
+    mc_done: bool,
+    stored: Stored,
+    folder: &StudyFolder,
+) -> Result<bool> {
+    if mc_done {
+        let (files, notes) = monte_carlo::reduce(cp, r, stored, folder)?;
+        outcome.files.extend(files);
+        outcome.mc_notes = notes;
+    }
+    let Some((file, rows)) = spectral::checks(cp, r, folder)? else {
+        return Ok(false);
+    };
+    outcome.files.push(file);
+    outcome.checks = rows;
+    Ok(true)
 }
 
 /// Whether the case's perturbation series diverges and `solver.strict` makes that an error.
