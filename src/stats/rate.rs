@@ -27,8 +27,7 @@
 //! forces and accelerations): near one the stencil slides to the crossing's
 //! side of `t_n`, and pieces shorter than five points use what they have.
 
-use crate::solve::FrfChunk;
-use crate::solve::schedule::TimeGrid;
+use crate::solve::{FrfChunk, TimeGrid};
 
 /// Points per stencil where the piece between crossings is long enough.
 const POINTS: usize = 5;
