@@ -7,7 +7,10 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::error::{Error, Result};
-use crate::run::shard::MAX_SHARDS;
+use crate::plan;
+use crate::run::load::load_all;
+use crate::run::partition::{MAX_SHARDS, Stage, in_stage};
+use crate::store::{Staging, layout};
 
 /// What the scripts do and ask Slurm for.
 #[derive(Debug, Clone)]
@@ -44,6 +47,17 @@ pub fn shell_quote(s: &str) -> String {
     }
 }
 
+/// `STUDY… --out DIR` for a command line, each word quoted for the shell.
+pub fn study_args(studies: &[PathBuf], out: &Path) -> String {
+    let mut args: Vec<String> = studies
+        .iter()
+        .map(|p| shell_quote(&p.display().to_string()))
+        .collect();
+    args.push("--out".into());
+    args.push(shell_quote(&out.display().to_string()));
+    args.join(" ")
+}
+
 /// Checks the options (exit code 2 with what is valid).
 pub fn check(o: &SlurmOptions) -> Result<()> {
     if o.shards == 0 || o.shards > MAX_SHARDS {
@@ -62,19 +76,83 @@ pub fn check(o: &SlurmOptions) -> Result<()> {
     Ok(())
 }
 
+/// `vbi-study slurm`: checks the options and the studies, writes the
+/// scripts into `DIR/slurm/` and, with `and_submit`, submits them.
+pub fn prepare(o: &SlurmOptions, and_submit: bool) -> Result<()> {
+    check(o)?;
+    // Bad studies fail here, not in a thousand array tasks.
+    let plan = plan::build(load_all(&o.studies, o.yes)?);
+    let spectral = plan
+        .jobs
+        .iter()
+        .filter(|j| in_stage(&j.kind, Stage::Spectral))
+        .count();
+    let mc = plan.jobs.len() - spectral;
+    if o.shards > spectral {
+        eprintln!(
+            "warning: {} shards for {spectral} spectral jobs: some tasks will have nothing to do",
+            o.shards
+        );
+    }
+    let program =
+        std::env::current_exe().map_err(|e| Error::io("finding the path of this program", e))?;
+    let cwd = std::env::current_dir().map_err(|e| Error::io("reading the current folder", e))?;
+    let scripts = scripts(o, &program, &cwd, mc > 0);
+    let dir = o.out.join("slurm");
+    std::fs::create_dir_all(dir.join("logs"))
+        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    let staging = Staging::new(layout::vbi(&o.out).join("slurm-staging"))?;
+    for s in &scripts {
+        let path = dir.join(s.name);
+        staging.write(&path, s.text.as_bytes())?;
+        if s.name == "submit.sh" {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))
+                .map_err(|e| Error::io(format!("making {} executable", path.display()), e))?;
+        }
+    }
+    println!(
+        "wrote {} ({} jobs: {spectral} spectral{}, in {} shards of {} CPU{})",
+        scripts
+            .iter()
+            .map(|s| dir.join(s.name).display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        plan.jobs.len(),
+        if mc > 0 {
+            format!(", {mc} Monte Carlo")
+        } else {
+            String::new()
+        },
+        o.shards,
+        o.cpus_per_task,
+        if o.cpus_per_task == 1 { "" } else { "s" }
+    );
+    if and_submit {
+        let ids = submit(&dir, &scripts)?;
+        println!(
+            "submitted: {}",
+            ids.iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    } else {
+        println!("submit with: {}", dir.join("submit.sh").display());
+    }
+    Ok(())
+}
+
 /// The scripts, for the program at `program` run from folder `cwd` (the
 /// jobs `cd` there, so the study paths and `--out` mean what they mean
 /// here, and the manifest records the same study path as a local run).
 pub fn scripts(o: &SlurmOptions, program: &Path, cwd: &Path, has_mc: bool) -> Vec<Script> {
     let q = |p: &Path| shell_quote(&p.display().to_string());
     let logs = cwd.join(&o.out).join("slurm").join("logs");
-    let mut args: Vec<String> = o.studies.iter().map(|p| q(p)).collect();
-    args.push("--out".into());
-    args.push(q(&o.out));
+    let mut args = study_args(&o.studies, &o.out);
     if o.yes {
-        args.push("--yes".into());
+        args.push_str(" --yes");
     }
-    let args = args.join(" ");
     let header = |name: &str, array: bool| {
         let mut h = vec![
             "#!/bin/bash".to_string(),
