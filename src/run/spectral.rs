@@ -121,11 +121,16 @@ fn frf_results(cp: &CasePlan, stored: Stored) -> Result<Vec<FrfChunkResult>> {
 fn summed_variance(r: &ResolvedCase, chunks: &[FrfChunkResult]) -> Vec<f64> {
     let mut variance = vec![0.0; r.outputs.len() * r.schedule.grid.len()];
     for c in chunks {
-        for (v, s) in variance.iter_mut().zip(&c.variance) {
-            *v += s;
-        }
+        add_share(&mut variance, &c.variance);
     }
     variance
+}
+
+/// `sum += share`, element by element.
+fn add_share(sum: &mut [f64], share: &[f64]) {
+    for (v, s) in sum.iter_mut().zip(share) {
+        *v += s;
+    }
 }
 
 /// σ and the bounds from the mean and the summed variance shares (of the
@@ -155,9 +160,8 @@ pub fn reduce(
     folder: &StudyFolder,
 ) -> Result<(CaseOutcome, Option<Bounds>)> {
     let mean = stored.load::<MeanResult>(cp.main)?.mean;
-    let chunks = frf_results(cp, stored)?;
-    let variance = summed_variance(r, &chunks);
-    let sums = Sums::of(cp, r, stored, &chunks)?;
+    let sums = Sums::of(cp, r, stored, frf_results(cp, stored)?)?;
+    let variance = sums.variance;
     let (sd, bounds) = sd_and_bounds(r, &mean, &variance);
     let kept = (!cp.mc.is_empty()).then(|| bounds.clone());
     let convergence = convergence_bands(&sums.figures);
@@ -177,8 +181,10 @@ pub fn reduce(
     Ok((outcome, kept))
 }
 
-/// What a case's FRF chunks add up to besides σ².
+/// What a case's FRF chunks add up to.
 struct Sums {
+    /// σ², as [`summed_variance`] sums it.
+    variance: Vec<f64>,
     /// `λ2`, `E[XẊ]`, `λ1` of the derivative ([`crate::stats::rate`]), summed like σ².
     rate: [Vec<f64>; 3],
     /// The whole EPSD, scaled to the case's spectrum:
@@ -189,16 +195,19 @@ struct Sums {
 }
 
 impl Sums {
+    /// The sums of `chunks` (in job order), each dropped once added, so
+    /// that the case's whole EPSD is not held twice.
     fn of(
         cp: &CasePlan,
         r: &ResolvedCase,
         stored: Stored,
-        chunks: &[FrfChunkResult],
+        chunks: Vec<FrfChunkResult>,
     ) -> Result<Self> {
         let (times, n_out) = (r.schedule.grid.len(), r.outputs.len());
         let amplitude = r.spectrum.amplitude();
         let te = r.epsd_times().len();
         let nf = r.freqs.len();
+        let mut variance = vec![0.0; n_out * times];
         let mut rate = [(); 3].map(|_| vec![0.0; n_out * times]);
         let mut epsd = vec![0.0; n_out * te * nf];
         let mut figures = Vec::new();
@@ -207,13 +216,12 @@ impl Sums {
             let JobKind::Frf { range, .. } = &job.kind else {
                 unreachable!("a case's `frf` jobs are FRF chunks")
             };
+            add_share(&mut variance, &c.variance);
             for (sum, share) in
                 rate.iter_mut()
                     .zip([&c.rate.lambda2, &c.rate.cross, &c.rate.lambda1])
             {
-                for (v, s) in sum.iter_mut().zip(share) {
-                    *v += s;
-                }
+                add_share(sum, share);
             }
             let l = range.len();
             for o in 0..n_out {
@@ -238,6 +246,7 @@ impl Sums {
             }
         }
         Ok(Sums {
+            variance,
             rate,
             epsd,
             figures,
