@@ -17,7 +17,8 @@ use crate::study::StudyDoc;
 /// results it would not compute bit for bit. Bump it when a job's result
 /// changes for the same parts — its bits (even by rounding), its arrays or
 /// their meaning — or the meaning of a part changes; say why in
-/// `CHANGELOG.md` ("Job key format").
+/// `CHANGELOG.md` ("Job key format") and pin the new bits in
+/// `tests/bits.rs`, which fails on a change of bits under the same format.
 pub const KEY_FORMAT: u32 = 10;
 
 /// Canonical JSON (serde_json's maps are sorted) → hex SHA-256.
