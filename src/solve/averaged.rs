@@ -1,7 +1,7 @@
 //! The time-averaged contact operator of the perturbation series: the
 //! exact averages `C̄_c`, `K̄_c` of the contact part of `C(t)`, `K(t)` over
 //! the window ([`averaged_contact`]), and their sparse rows applied to a
-//! block of lanes ([`AveragedContact`]).
+//! block of lanes (`AveragedContact`).
 
 use nalgebra::DMatrix;
 

@@ -4,7 +4,7 @@
 //! [`crate::model::System`].
 //!
 //! The stack, from the bottom: [`schedule`] (the time grid and RK4's
-//! substeps), [`rk4`] (the integrator over many lanes), [`input`] (the
+//! substeps), [`rk4`] (the integrator over many lanes), `input` (the
 //! track waves and where each stage takes its input), [`step_map`] (the
 //! harmonic solves as tabulated linear maps, generic over the method),
 //! [`method`] (the methods and their maps' layout), then the solves:
@@ -74,7 +74,7 @@ pub fn solve_chunk(
 
 /// Whether the solve of `sys` over `schedule` for the frequencies
 /// `freqs_hz` and `outputs` outputs by `method` runs through tabulated step
-/// maps ([`step_map::cost::tabulation_pays`] with the method's costs).
+/// maps (`step_map::cost::tabulation_pays` with the method's costs).
 pub fn tabulation_pays(
     sys: &System,
     schedule: &Schedule,

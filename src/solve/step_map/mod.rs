@@ -24,11 +24,11 @@
 //!
 //! * this one — [`StepMaps`] and running them over a chunk's lanes;
 //! * `layout.rs` — a method's [`MapLayout`], strides, nodes, padding;
-//! * `tabulate.rs` — tabulating a [`tabulate::Tabulable`] system's maps;
+//! * `tabulate.rs` — tabulating a `Tabulable` system's maps;
 //! * `compose.rs` — the dense arithmetic of the tabulation;
 //! * `packed.rs` — the maps packed for the stepping kernel, their tiles;
-//! * `cost.rs` — whether the maps pay ([`cost::tabulation_pays`]), from
-//!   each method's [`cost::MapCost`];
+//! * `cost.rs` — whether the maps pay (`tabulation_pays`), from
+//!   each method's `MapCost`;
 //! * `nodes.rs`, `block_basis.rs`, `product.rs` — Chebyshev nodes of a
 //!   stride, the block basis of the perturbation series' averaged system,
 //!   and the fixed-order matrix product it is made with.
@@ -140,7 +140,7 @@ impl StepMaps {
         self.steps.iter().map(StepMap::intervals).sum::<usize>() + 1
     }
 
-    /// Whether the state is held in a [`BlockBasis`].
+    /// Whether the state is held in a block basis (`block_basis::BlockBasis`).
     pub fn in_block_basis(&self) -> bool {
         self.v_inv.is_some()
     }
