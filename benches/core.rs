@@ -83,7 +83,7 @@ fn paper_exact(b: Bencher) {
     b.bench(|| sd(&r, Method::Exact));
 }
 
-/// The exact solve through the RK4 lane kernel (session 4's path), for the
+/// The exact solve through the RK4 lane kernel, for the
 /// ratio against `paper_exact` in one run.
 #[divan::bench(sample_count = 5)]
 fn paper_exact_lanes(b: Bencher) {
@@ -170,7 +170,7 @@ fn paper_perturbation_2_stepping(b: Bencher) {
     });
 }
 
-/// Perturbation order 2 through the RK4 lane kernel (session 4's path).
+/// Perturbation order 2 through the RK4 lane kernel.
 #[divan::bench(sample_count = 3)]
 fn paper_perturbation_2_lanes(b: Bencher) {
     let r = paper();

@@ -179,37 +179,10 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Vehicles => {
-            print!("{}", vehicles_text());
+            print!("{}", crate::model::library::listing());
             Ok(())
         }
     }
-}
-
-/// The `vehicles` listing: one block per preset.
-fn vehicles_text() -> String {
-    let mut s = String::new();
-    for p in crate::model::library::presets() {
-        let v = p.vehicle();
-        let mass: f64 = v
-            .dofs
-            .iter()
-            .filter(|d| d.translational)
-            .map(|d| d.inertia)
-            .sum();
-        s += &format!(
-            "{}\n  {}\n  {} DOFs, {} wheelsets, {:.1} t, wheelbase {} m; contact k_c = {:e} N/m, c_c = {:e} N·s/m\n  source: {}\n\n",
-            p.name,
-            p.title,
-            v.n_dofs(),
-            v.wheelsets.len(),
-            mass / 1000.0,
-            v.wheelbase(),
-            p.contact.stiffness,
-            p.contact.damping,
-            p.source
-        );
-    }
-    s
 }
 
 /// `--jobs N`, else the default thread count.

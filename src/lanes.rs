@@ -1,8 +1,9 @@
 //! The lanes the kernels run over, and everything that depends on the
 //! instruction set: the run-time choice of AVX-512 or AVX2 ([`widest`]),
 //! buffers that start on a cache line ([`Lines`]), blocks of lanes
-//! ([`BLOCK`], [`blocks`], `per_block!`) and the row primitives of a
-//! strided lane array (`row`, `row_mut`, `lane_barrier`, [`RowSink`]).
+//! ([`BLOCK`], [`blocks`], `per_block!`), the row primitives of a strided
+//! lane array (`row`, `row_mut`, `scaled`, `lane_barrier`, [`RowSink`],
+//! `StoreRows`, `zeroed`) and a block's rows of a state ([`StateRows`]).
 //! Every `asm!` and `target_feature` of the crate is in this file.
 //!
 //! State arrays are laid out DOF-major, lane-minor: `u[d * lanes + l]` is

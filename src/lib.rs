@@ -1,6 +1,6 @@
 //! vbi-study: non-stationary random vibration of a train crossing a bridge by
 //! time-dependent frequency response functions and Priestley's evolutionary
-//! spectra (see `README.md` and the physics contract).
+//! spectra (see `README.md`).
 //!
 //! The data flow is the layout: [`study`] (parse, validate, expand) →
 //! [`case`] (resolve into model objects) → [`plan`] (job graph) → [`solve`]

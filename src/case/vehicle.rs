@@ -6,7 +6,7 @@
 use crate::model::{self, Contact, FourAxleParams, Vehicle};
 use crate::study::{self, StudyDoc};
 
-/// The model parameters of a contract vehicle block.
+/// The model parameters of a study's vehicle block.
 pub fn four_axle_params(v: &study::Vehicle) -> FourAxleParams {
     FourAxleParams {
         body_mass: v.body.mass,

@@ -1,5 +1,5 @@
-//! The coupled operator as dense matrices `M`, `C(t)`, `K(t)` (physics
-//! contract, "Coupled equations"). Used where matrices are the natural form:
+//! The coupled operator as dense matrices `M`, `C(t)`, `K(t)` (README,
+//! "Physics in brief"). Used where matrices are the natural form:
 //! the LTI solves (initial state, tests) and the perturbation's time averages.
 //! Built from `Ψ_i` directly, independently of the lane kernel in
 //! [`super::operator`], so the two check each other.
@@ -96,7 +96,7 @@ mod tests {
     }
 
     /// The lane kernel and the dense matrices are two independent readings of
-    /// the contract's equations: they must agree to rounding on random states,
+    /// the model's equations: they must agree to rounding on random states,
     /// with every wheel somewhere different (on span 1, on span 2, off).
     #[test]
     fn kernel_matches_dense_operator() {

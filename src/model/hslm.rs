@@ -70,7 +70,7 @@ impl HslmTrain {
     }
 
     /// Distance of every axle behind the leading one (m), front to back:
-    /// `e_k ≥ 0`, `e_0 = 0` (the contract's wheel offsets).
+    /// `e_k ≥ 0`, `e_0 = 0` (the model's wheel offsets).
     pub fn axle_offsets(&self) -> Vec<f64> {
         let d = self.axle_spacing;
         let big = self.coach_length;

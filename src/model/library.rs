@@ -167,6 +167,34 @@ static PRESETS: &[Preset] = &[
     },
 ];
 
+/// The `vehicles` command's listing: one block per preset (name, title,
+/// DOFs, wheelsets, mass, wheelbase, contact and source).
+pub fn listing() -> String {
+    let mut s = String::new();
+    for p in presets() {
+        let v = p.vehicle();
+        let mass: f64 = v
+            .dofs
+            .iter()
+            .filter(|d| d.translational)
+            .map(|d| d.inertia)
+            .sum();
+        s += &format!(
+            "{}\n  {}\n  {} DOFs, {} wheelsets, {:.1} t, wheelbase {} m; contact k_c = {:e} N/m, c_c = {:e} N·s/m\n  source: {}\n\n",
+            p.name,
+            p.title,
+            v.n_dofs(),
+            v.wheelsets.len(),
+            mass / 1000.0,
+            v.wheelbase(),
+            p.contact.stiffness,
+            p.contact.damping,
+            p.source
+        );
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

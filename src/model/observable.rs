@@ -1,5 +1,5 @@
 //! What a study can ask for: a DOF, a bridge point or a contact force, as
-//! displacement, velocity or acceleration (physics contract, "Observables").
+//! displacement, velocity or acceleration (README, "Physics in brief").
 
 use super::system::System;
 

@@ -213,7 +213,7 @@ pub fn reduce(
     Ok((files, notes))
 }
 
-/// `mc.parquet`: `output, t, mean, sd` per the contract, plus `outside`,
+/// `mc.parquet`: `output, t, mean, sd` as README describes, plus `outside`,
 /// the fraction of samples outside the spectral `μ ± κσ` at that time, and
 /// `sd_rate`, the standard deviation of the samples' time derivative.
 fn mc_table(cp: &CasePlan, r: &ResolvedCase, names: &[String], c: &Combined) -> Table {

@@ -409,7 +409,7 @@ pub fn solver_info(r: &ResolvedCase, convergence: &[ConvergenceBand]) -> SolverI
         internal_step_s: r.schedule.grid.step / r.schedule.substeps as f64,
         integrator: "classical RK4 on a crossing-aware grid".into(),
         convergence_every_s: order
-            .map(|_| crate::solve::perturbation::TERMS_EVERY as f64 * r.schedule.grid.step),
+            .map(|_| crate::solve::method::TERMS_EVERY as f64 * r.schedule.grid.step),
         convergence: convergence
             .iter()
             .map(|b| BandInfo {

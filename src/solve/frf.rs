@@ -1,4 +1,4 @@
-//! The exact time-dependent FRF (paper Eqs. 13, 36; physics contract).
+//! The exact time-dependent FRF (paper Eqs. 13, 36; README, "Physics in brief").
 //!
 //! For a track wave `r(x) = e^{jΩx}`, `Ω = ω/v`, the response is
 //! `y(ω,t) = H(jω,t)·e^{jωt}`, the solution of the coupled equations with
@@ -12,7 +12,7 @@
 use super::chunk::FrfChunk;
 use super::input::{HarmonicInput, HarmonicStages, StageSource, UnitStages, initial_state};
 use super::method::Method;
-use super::outputs::OutputState;
+use super::response::OutputState;
 use super::rk4::{Staged, march};
 use super::schedule::Schedule;
 use super::step_map::StepMaps;

@@ -66,7 +66,7 @@ impl Split {
 }
 
 /// Rotations between exact values of the lane solves' stage phase.
-pub(crate) const STAGE_ROTATIONS: usize = 64;
+const STAGE_ROTATIONS: usize = 64;
 
 /// Rotations between exact values of the maps' output-grid phase: exact at
 /// every 64th output time.
@@ -133,7 +133,7 @@ impl Phase {
     }
 
     /// Moves to time `t`, whatever the current one.
-    pub fn advance_to(&mut self, t: f64) {
+    fn advance_to(&mut self, t: f64) {
         self.move_to(t, t - self.at);
     }
 
@@ -170,8 +170,8 @@ impl Waves {
 #[derive(Debug, Clone)]
 pub(crate) struct Harmonic {
     waves: Waves,
-    pub r: Vec<f64>,
-    pub r_dot: Vec<f64>,
+    r: Vec<f64>,
+    r_dot: Vec<f64>,
     /// The phase generation `r`, `r_dot` were last written at.
     written: Option<u64>,
     phase: Phase,

@@ -1,7 +1,7 @@
 //! The mean response (paper Eq. 25): the coupled system driven by the moving
 //! static wheel loads `P_i` on smooth track, from rest.
 
-use super::outputs::OutputState;
+use super::response::OutputState;
 use super::rk4::{Staged, march};
 use super::schedule::Schedule;
 use crate::lanes::{RowSink, StateRows};

@@ -8,11 +8,15 @@
 //! track waves and where each stage takes its input), [`step_map`] (the
 //! harmonic solves as tabulated linear maps, generic over the method),
 //! [`method`] (the methods and their maps' layout), then the solves:
-//! [`frf`] (exact), [`perturbation`] (with [`averaged`]), [`mean`],
-//! [`monte_carlo`], and the results ([`chunk`]). This file dispatches a
-//! chunk of frequencies to its method ([`solve_chunk`], [`maps_for`]).
+//! [`frf`] (exact), [`perturbation`] (with `averaged`), [`mean`],
+//! [`monte_carlo`], with the output evaluation they share (`response`) and
+//! the FRF results ([`chunk`]). Beside the stack: [`lti`] (the vehicle on
+//! rigid track, the initial state), [`step_rule`] (the internal step) and
+//! [`moving_force`] (the closed-form modal response to moving forces).
+//! This file dispatches a chunk of frequencies to its method
+//! ([`solve_chunk`], [`maps_for`]).
 
-pub mod averaged;
+pub(crate) mod averaged;
 pub mod chunk;
 pub mod frf;
 pub(crate) mod input;
@@ -21,8 +25,8 @@ pub mod mean;
 pub mod method;
 pub mod monte_carlo;
 pub mod moving_force;
-mod outputs;
 pub mod perturbation;
+mod response;
 pub mod rk4;
 pub mod schedule;
 pub mod step_map;
@@ -74,7 +78,7 @@ pub fn solve_chunk(
 
 /// Whether the solve of `sys` over `schedule` for the frequencies
 /// `freqs_hz` and `outputs` outputs by `method` runs through tabulated step
-/// maps (`step_map::cost::tabulation_pays` with the method's costs).
+/// maps (`step_map::cost::maps_pay` with the method's costs).
 pub fn tabulation_pays(
     sys: &System,
     schedule: &Schedule,
@@ -85,11 +89,11 @@ pub fn tabulation_pays(
     let layout = method.map_layout();
     match method {
         Method::Exact => {
-            step_map::cost::tabulation_pays(layout, &ExactCost, sys, schedule, freqs_hz, outputs)
+            step_map::cost::maps_pay(layout, &ExactCost, sys, schedule, freqs_hz, outputs)
         }
         Method::Perturbation { order } => {
             let cost = SeriesCost { order };
-            step_map::cost::tabulation_pays(layout, &cost, sys, schedule, freqs_hz, outputs)
+            step_map::cost::maps_pay(layout, &cost, sys, schedule, freqs_hz, outputs)
         }
     }
 }

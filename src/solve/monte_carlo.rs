@@ -6,7 +6,7 @@
 
 use std::ops::Range;
 
-use super::outputs::OutputState;
+use super::response::OutputState;
 use super::rk4::{Staged, march};
 use super::schedule::{Schedule, TimeGrid};
 use crate::lanes::{RowSink, StateRows};

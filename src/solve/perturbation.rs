@@ -1,5 +1,5 @@
 //! The perturbation series of the time-dependent FRF (paper Eqs. 15–18), in
-//! the contract's y-form:
+//! the y-form of README\'s "Perturbation method":
 //!
 //! ```text
 //! M ÿ_0 + C̄ ẏ_0 + K̄ y_0 = F(ω,t)                         (full initial state)
@@ -14,14 +14,14 @@
 //! every output is `Σ_k o_k`, accelerations term by term from their own
 //! equations. The series need not converge (it does not for the bridge
 //! outputs with the paper's stiff contact): [`PerturbationFigures`] reports
-//! `max_t |o_k|` per order (over every [`TERMS_EVERY`]-th output time and
-//! the last) so the caller can say so.
+//! `max_t |o_k|` per order (over every
+//! [`TERMS_EVERY`](super::method::TERMS_EVERY)-th output time and the last)
+//! so the caller can say so.
 
 use super::averaged::{AveragedContact, averaged_contact};
 use super::chunk::FrfChunk;
 use super::input::{HarmonicInput, HarmonicStages, StageSource, UnitStages, initial_state};
 use super::method::SERIES_LAYOUT;
-pub use super::method::TERMS_EVERY;
 use super::rk4::{Staged, march};
 use super::schedule::Schedule;
 use super::step_map::StepMaps;
@@ -40,8 +40,9 @@ fn has_terms(n: usize, times: usize) -> bool {
 }
 
 /// How fast the series converges: `max_t |o_k(ω_j, t)|` of every output,
-/// order and frequency over the output times [`TERMS_EVERY`] steps apart
-/// and the last, `term_max[(o * (order + 1) + k) * freqs + j]`.
+/// order and frequency over the output times
+/// [`TERMS_EVERY`](super::method::TERMS_EVERY) steps apart and the last,
+/// `term_max[(o * (order + 1) + k) * freqs + j]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PerturbationFigures {
     pub order: usize,
@@ -355,8 +356,8 @@ pub fn solve_perturbation(
 /// [`SeriesOutputs::terms`]) into `out` at output time `n` and, with `figures`,
 /// keeps each term's largest `|o_k|²` there (the root is taken by
 /// [`PerturbationFigures::finish`]). Rows of one sum per output (the maps'
-/// output times between [`TERMS_EVERY`]) are a sum of one term. Inlined
-/// into its callers, so that in the maps' dispatched stepping
+/// output times between [`TERMS_EVERY`](super::method::TERMS_EVERY)) are a
+/// sum of one term. Inlined into its callers, so that in the maps' dispatched stepping
 /// (`StepMaps::run`) `mul_add` is the CPU's fused instruction rather than
 /// a call to libm's `fma` (the same bits either way).
 #[inline(always)]
@@ -562,7 +563,7 @@ mod tests {
     use super::*;
     use crate::model::testing::paper_system;
     use crate::model::{Observable, Quantity};
-    use crate::solve::method::Method;
+    use crate::solve::method::{Method, TERMS_EVERY};
     use crate::solve::schedule::TimeGrid;
 
     /// Over the first crossings, the tabulated maps give the lane solve's

@@ -1,7 +1,7 @@
 //! The perturbation series' convergence report: per output, per frequency
 //! band and per order `k ≥ 1`, the ratio `max |o_k| / max |o_0|` (maxima over
 //! the band's frequencies and the output times the figures are taken at,
-//! [`crate::solve::perturbation::TERMS_EVERY`] apart and the last). A series whose terms do not
+//! [`crate::solve::method::TERMS_EVERY`] apart and the last). A series whose terms do not
 //! shrink (`ratio_k ≥ ratio_{k−1}`, with `ratio_0 = 1`) is flagged diverging.
 
 use crate::solve::PerturbationFigures;

@@ -1,5 +1,5 @@
-//! `manifest.json`: the provenance of a study's results (study-format
-//! contract): the study file and its SHA-256, every case's resolved
+//! `manifest.json`: the provenance of a study's results (README, "What the
+//! outputs hold"): the study file and its SHA-256, every case's resolved
 //! parameters, the program version and build commit, the solver with its
 //! convergence figures, thread count, start and end times, per-job timings,
 //! and every file written with its SHA-256 and row count.

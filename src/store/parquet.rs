@@ -1,4 +1,4 @@
-//! Tidy Parquet tables (study-format contract, "Result files"): long
+//! Tidy Parquet tables (README, "What the outputs hold"): long
 //! format, `output` and `case` dictionary-encoded strings, every value
 //! column Float64 without dictionary, zstd set explicitly (the crate's
 //! default is no compression), units and provenance in key-value metadata.
@@ -123,7 +123,7 @@ impl Table {
     }
 
     /// The Arrow schema and arrays of the table, and the writer properties
-    /// of the result-file contract.
+    /// of the result files (README).
     fn into_arrow(
         self,
         max_rows: Option<usize>,

@@ -120,7 +120,7 @@ impl StudyDoc {
     }
 
     /// The EPSD time step actually used, s: `epsd.every`, else 0.01 s or
-    /// `time.step` if that is larger (contract default).
+    /// `time.step` if that is larger (the documented default).
     pub fn epsd_every(&self) -> f64 {
         self.epsd
             .as_ref()

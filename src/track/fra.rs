@@ -1,11 +1,11 @@
-//! The US FRA vertical profile spectrum (paper Eq. 31; physics contract):
+//! The US FRA vertical profile spectrum (paper Eq. 31; README, "Track spectra"):
 //!
 //! `S_r(Ω) = k·A_r·Ω_c² / (Ω²(Ω² + Ω_c²))`, one-sided in `Ω` (rad/m), m²/(rad/m).
 //!
 //! Source: US Federal Railroad Administration track classes as tabulated by
 //! Hamid & Yang (1981) and used by the seed paper (its ref. 37); the six
 //! roughness constants `A_r` (cm²·rad/m) and the common cut-off
-//! `Ω_c = 0.8245` rad/m are the ones fixed by issue #2 / the contract.
+//! `Ω_c = 0.8245` rad/m are the ones the paper and the FRA standard use.
 
 use std::f64::consts::PI;
 

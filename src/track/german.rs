@@ -10,7 +10,7 @@
 //! irregularity spectra) and used by W.W. Guo, H. Xia, G. De Roeck, K. Liu,
 //! Computers & Structures 112–113 (2012) 205–216 (the reference TTB-2D
 //! cites for the same formula). Like those authors we read the spectrum as
-//! one-sided in `Ω`, the FRA convention of the contract.
+//! one-sided in `Ω`, the FRA convention used throughout.
 
 /// `Ω_c` (rad/m) of both German spectra.
 pub const GERMAN_CUTOFF: f64 = 0.8246;

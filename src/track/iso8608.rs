@@ -5,7 +5,7 @@
 //! cycles/m and `w = 2`; `G_d(n_0)` is the geometric mean of each class:
 //! A 16e-6, B 64e-6, C 256e-6, D 1024e-6, E 4096e-6, F 16384e-6,
 //! G 65536e-6, H 262144e-6 m³ (ISO 8608:2016, Table 3; each class is a
-//! factor 4 above the one before). In the contract's `Ω = 2πn` (rad/m):
+//! factor 4 above the one before). In the project's `Ω = 2πn` (rad/m):
 //! `S_r(Ω) = G_d(Ω/2π)/(2π) = k·G_d(n_0)·n_0²·2π / Ω²`.
 
 use std::f64::consts::PI;

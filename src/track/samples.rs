@@ -1,5 +1,5 @@
-//! Track irregularity samples for Monte Carlo (physics contract, "Monte
-//! Carlo"): `r(x) = Σ_k sqrt(2 S_r(Ω_k) ΔΩ) cos(Ω_k x + ϕ_k)` with `K`
+//! Track irregularity samples for Monte Carlo (README, "Monte Carlo
+//! validation"): `r(x) = Σ_k sqrt(2 S_r(Ω_k) ΔΩ) cos(Ω_k x + ϕ_k)` with `K`
 //! equal bands `ΔΩ` over the study's band, `Ω_k` their midpoints and `ϕ_k`
 //! uniform on `[0, 2π)`.
 //!
@@ -381,8 +381,7 @@ impl ProfileBatch {
         let mut tables = [(); 3].map(|_| vec![0.0; g.points * lanes]);
         // Eight samples at a time into scratch tables, then written a
         // cache line (eight lanes) per point: scattering each sample over
-        // the lanes' stride missed the cache on every value (measured 7 %
-        // slower on the whole Monte Carlo run).
+        // the lanes' stride missed the cache on every value.
         const GROUP: usize = 8;
         let mut scratch = vec![[(); 3].map(|_| vec![0.0; g.points]); GROUP.min(lanes)];
         for (first, group) in phases

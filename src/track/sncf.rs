@@ -1,7 +1,7 @@
 //! The SNCF vertical track profile spectrum:
 //!
 //! `S_n(n) = k·A / (1 + n/n_0)³`, one-sided in the wavenumber `n`
-//! (cycles/m), m²/(cycle/m) = m³; in the contract's `Ω = 2πn` (rad/m) it is
+//! (cycles/m), m²/(cycle/m) = m³; in the project's `Ω = 2πn` (rad/m) it is
 //! `S_r(Ω) = S_n(Ω/2π)/(2π)` (the variance `∫S_n dn = ∫S_r dΩ` is kept).
 //!
 //! Coefficients: `n_0 = 0.0489` cycles/m; `A = 0.509·308e-6` m³ for good

@@ -1,5 +1,5 @@
 //! Whether a case's solves run through tabulated step maps
-//! ([`tabulation_pays`]): the maps' dense products and memory against the
+//! ([`maps_pay`]): the maps' dense products and memory against the
 //! lane kernel's sparse operator, per stride, from the model alone. The
 //! generic part (strides, their inputs, the tabulation's overhead) is here;
 //! each method supplies what one of its strides costs ([`MapCost`]).
@@ -77,7 +77,7 @@ pub trait MapCost {
 /// products must beat the lane kernel's sparse operator by the margin the
 /// product's speed allows, with enough frequencies to share the
 /// tabulation (one RK4 solve of its lanes), within the memory budget.
-pub fn tabulation_pays(
+pub fn maps_pay(
     layout: MapLayout,
     cost: &impl MapCost,
     sys: &System,

@@ -16,7 +16,7 @@ use crate::lanes::row_mut;
 /// of a 16-lane block are twelve of AVX-512's 32 registers (two loads per
 /// six multiply–adds); with AVX2's 16 registers six rows (24 accumulators)
 /// spill and three (12) do not, and three beat two and four there.
-pub fn panel_rows() -> usize {
+fn panel_rows() -> usize {
     if crate::lanes::has_avx512() { 6 } else { 3 }
 }
 

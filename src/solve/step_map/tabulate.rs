@@ -4,10 +4,12 @@
 //! A stride is tabulated in pieces of a few output intervals (the lanes of
 //! an RK4 run are one per basis state and per wheel and stage time of the
 //! piece), folded onto the stride's input nodes and composed. The output
-//! rows at the output times inside a piece are made as RK4 passes them. A
-//! [`Tabulation`] holds what every stride's tabulation reads; each thread
-//! has its own [`Worker`] (system, integrator, buffers and pool of tiles),
-//! and the threads claim strides one at a time ([`spread`]).
+//! rows at the output times inside a piece are made as RK4 passes them.
+//! [`Frame`] holds what every stride reads (the schedule cut into strides,
+//! the state's shape); [`Tabulation`] adds the block basis and the output
+//! maps' unit lanes. Each thread has its own [`Worker`] (system,
+//! integrator, buffers and pool of tiles), and the threads claim strides
+//! one at a time ([`spread`]).
 
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
@@ -19,9 +21,9 @@ use super::compose::{
     summed_terms, unit_states_into,
 };
 use super::layout::{MapLayout, offset_patterns, padded, stride_nodes, strides};
+use super::maps::{StepMap, StepMaps};
 use super::nodes;
 use super::packed::{Interner, MAX_POOLS, Packed, Pool, Pools, components, rows_by_blocks};
-use super::{StepMap, StepMaps};
 use crate::lanes::{Lines, StateRows, zeroed};
 use crate::model::{Excitation, System};
 use crate::solve::input::UnitStages;
@@ -143,6 +145,46 @@ struct Stride {
     folded: bool,
     /// Its offsets' index among the distinct patterns of offsets.
     pattern: usize,
+}
+
+impl Stride {
+    /// The weights that take the stage-time columns `ts_p` of one of its
+    /// pieces onto its input columns: the nodes' Lagrange weights, or
+    /// (stage times kept) one onto the same stage time's column.
+    fn weights(&self, ts_p: &[f64], tol: f64) -> Vec<f64> {
+        let k_in = self.offsets.len();
+        match self.folded {
+            true => {
+                let taus: Vec<f64> = ts_p.iter().map(|&t| t - self.start).collect();
+                nodes::lagrange(&self.offsets, &taus)
+            }
+            false => {
+                let mut l = vec![0.0; ts_p.len() * k_in];
+                for (j, &t) in ts_p.iter().enumerate() {
+                    let c = stage_index(&self.times, t, tol)
+                        .expect("a piece's stage time is its stride's");
+                    l[j * k_in + c] = 1.0;
+                }
+                l
+            }
+        }
+    }
+}
+
+/// `rows` rows of the map `m` (`states` state columns, then a piece's
+/// stage-time columns) with their input columns folded by `folding`, into
+/// `m` (its old buffer left in `spare`); `m` unchanged without a folding.
+fn fold_onto_nodes(
+    folding: Option<&nodes::Folding>,
+    m: &mut Vec<f64>,
+    rows: usize,
+    states: usize,
+    spare: &mut Vec<f64>,
+) {
+    if let Some(f) = folding {
+        f.apply(m, rows, states, spare);
+        std::mem::swap(m, spare);
+    }
 }
 
 /// What every stride's tabulation reads: the schedule cut into strides,
@@ -482,23 +524,6 @@ impl Tabulation<'_> {
             .step_by(piece_len)
             .map(|n| n..(n + piece_len).min(ivs.end))
             .collect();
-        // A piece's stage columns onto the stride's input columns: through
-        // the nodes' Lagrange weights, or (stage times kept) to the same
-        // stage time's column.
-        let weights = |ts_p: &[f64]| match stride.folded {
-            true => {
-                let taus: Vec<f64> = ts_p.iter().map(|&t| t - stride.start).collect();
-                nodes::lagrange(&stride.offsets, &taus)
-            }
-            false => {
-                let mut l = vec![0.0; ts_p.len() * k_in];
-                for (j, &t) in ts_p.iter().enumerate() {
-                    let c = stage_index(ts, t, tol).expect("a piece's stage time is its stride's");
-                    l[j * k_in + c] = 1.0;
-                }
-                l
-            }
-        };
         let mut acc: Option<Vec<f64>> = None;
         let mut inner_rows: Vec<(Vec<f64>, usize)> = Vec::new();
         for (p, piece) in pieces.iter().enumerate() {
@@ -514,12 +539,9 @@ impl Tabulation<'_> {
             };
             // A lone piece keeps its stage times unless the nodes are fewer.
             let folding = (pieces.len() > 1 || stride.folded)
-                .then(|| nodes::Folding::new(&weights(ts_p), k_in, wheels));
+                .then(|| nodes::Folding::new(&stride.weights(ts_p, tol), k_in, wheels));
             let fold = |m: &mut Vec<f64>, rows: usize, spare: &mut Vec<f64>| {
-                if let Some(f) = &folding {
-                    f.apply(m, rows, states, spare);
-                    std::mem::swap(m, spare);
-                }
+                fold_onto_nodes(folding.as_ref(), m, rows, states, spare)
             };
             // The output rows at the piece's inner times (and at its end
             // unless it is the last), made as the tabulation passes them.
