@@ -106,8 +106,9 @@ pub fn resolve(doc: &StudyDoc) -> ResolvedCase {
             let n = n as usize;
             if n < auto {
                 warnings.push(format!(
-                    "solver.substeps = {n} gives ω_max·h = {:.2} for the fastest motion ({:.1} Hz); \
-                     the accuracy rule needs {auto} substeps (ω_max·h ≤ {}), and RK4 is unstable above 2.8",
+                    "solver.substeps = {n} gives ω_max·h = {:.2} for the bound of the fastest motion \
+                     ({:.1} Hz); the accuracy rule needs {auto} substeps (ω_max·h ≤ {}), and RK4 \
+                     turns unstable once |λ|·h passes 2.8",
                     rate * doc.time.step / n as f64,
                     rate / (2.0 * PI),
                     step_rule::THETA
