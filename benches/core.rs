@@ -541,3 +541,49 @@ fn train_case(vehicles: u32) -> ResolvedCase {
     });
     resolve(&doc)
 }
+
+/// `studies/ice3-viaduct.yaml` (8-car ICE 3, ten 30 m spans, 80 m/s, 6.4 s)
+/// with `cars` cars over `spans` spans, the window until the last wheelset
+/// leaves, its outputs on the first car and the bridge.
+fn viaduct_doc(cars: u32, spans: usize) -> StudyDoc {
+    let mut doc = vbi_study::case::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/ice3-viaduct.yaml"
+    )))
+    .expect("the shipped study loads")
+    .doc;
+    let span = doc.bridge.spans[0].clone();
+    doc.bridge.spans = vec![span; spans];
+    let train = doc.train.as_mut().expect("ice3-viaduct has a train");
+    train[1].count = Some(cars - 2);
+    let r = resolve(&doc);
+    doc.time.end = (30.0 * spans as f64 + r.system.vehicle.wheelbase()) / r.system.speed + 0.01;
+    doc.outputs
+        .retain(|o| o.dof.as_deref().is_none_or(|d| d.starts_with("vehicle1.")));
+    doc.outputs.retain(|o| {
+        o.bridge_point
+            .as_ref()
+            .is_none_or(|p| p.span as usize <= spans)
+            && o.contact_force.is_none_or(|w| w == 1)
+    });
+    doc
+}
+
+/// Resolving a long-train case (the step rule's bound over every crossing
+/// interval: what `plan` and `validate` pay per case).
+#[divan::bench(args = [(8, 10), (16, 20)], sample_count = 5)]
+fn viaduct_resolve(b: Bencher, (cars, spans): (u32, usize)) {
+    let doc = viaduct_doc(cars, spans);
+    b.bench(|| resolve(&doc).schedule.substeps);
+}
+
+/// One chunk of 64 frequencies of the long-train case through the lane
+/// kernel, the rows narrowed to those the train reaches (one thread): a
+/// sixteenth of the exact solve's work at 1000 frequencies.
+#[divan::bench(args = [(8, 10), (16, 20)], sample_count = 3)]
+fn viaduct_exact_chunk(b: Bencher, (cars, spans): (u32, usize)) {
+    let r = resolve(&viaduct_doc(cars, spans));
+    let obs = r.observables();
+    let f = &r.freqs.hz[..vbi_study::plan::FRF_CHUNK];
+    b.bench(|| vbi_study::solve::solve_exact(&r.system, &r.schedule, f, &obs).re[77]);
+}

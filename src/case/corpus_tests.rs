@@ -148,6 +148,7 @@ fn shipped_studies_load_and_expand() {
         ("paper-monte-carlo.yaml", 1),
         ("paper-train.yaml", 1),
         ("hslm-sweep.yaml", 410),
+        ("ice3-viaduct.yaml", 1),
     ];
     assert_eq!(
         yaml_files(&dir).len(),

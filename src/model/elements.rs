@@ -16,8 +16,14 @@ use crate::lanes::{lane_barrier, row, row_mut};
 /// The elements of one vehicle, flattened (built once per [`super::system::System`]).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct ElementTable {
-    /// `(term count, first element, elements)` of each run, in element order.
+    /// `(term count, first element, elements)` of each run, in element
+    /// order; a run holds the elements of one [group](Self::groups) only.
     runs: Vec<(usize, usize, usize)>,
+    /// The group of every vehicle DOF: the connected parts of the vehicle
+    /// (the cars of a train), numbered in order of their first DOF.
+    group_of_dof: Vec<usize>,
+    /// The group of every run.
+    group_of_run: Vec<usize>,
     /// `(k, c)` per element.
     constants: Vec<(f64, f64)>,
     /// Terms `(dof, coefficient)` of all elements, element after element.
@@ -39,14 +45,23 @@ const UNROLLED: usize = 4;
 
 impl ElementTable {
     pub fn new(vehicle: &Vehicle) -> Self {
+        let group_of_dof = groups(vehicle);
+        let group_of =
+            |el: &super::vehicle::Element| el.terms.first().map_or(0, |t| group_of_dof[t.0]);
         let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+        let mut group_of_run = Vec::new();
         let mut term_start = vec![0];
         let mut terms = Vec::new();
         for (e, el) in vehicle.elements.iter().enumerate() {
-            let len = el.terms.len();
+            let (len, group) = (el.terms.len(), group_of(el));
             match runs.last_mut() {
-                Some((n, _, count)) if *n == len => *count += 1,
-                _ => runs.push((len, e, 1)),
+                Some((n, _, count)) if *n == len && group_of_run.last() == Some(&group) => {
+                    *count += 1
+                }
+                _ => {
+                    runs.push((len, e, 1));
+                    group_of_run.push(group);
+                }
             }
             terms.extend_from_slice(&el.terms);
             term_start.push(terms.len());
@@ -67,6 +82,8 @@ impl ElementTable {
         ElementTable {
             wheel_of,
             runs,
+            group_of_dof,
+            group_of_run,
             constants: vehicle
                 .elements
                 .iter()
@@ -89,21 +106,63 @@ impl ElementTable {
         self.constants.len()
     }
 
+    /// The group of every vehicle DOF: the parts of the vehicle that no
+    /// element couples (the cars of a train), numbered from 0 in order of
+    /// their first DOF.
+    pub fn groups(&self) -> &[usize] {
+        &self.group_of_dof
+    }
+
+    /// The group of every run of elements ([`Self::forces_of_runs_block`]).
+    pub fn run_groups(&self) -> &[usize] {
+        &self.group_of_run
+    }
+
     /// Element forces `k·Bu + c·Bu̇` of one block into rows `e` of `f`
     /// (stride `W`); `B·u` summed term by term in the element's order.
     #[inline(always)]
     pub fn forces_block<const W: usize>(&self, u: &[f64], v: &[f64], s_in: usize, f: &mut [f64]) {
-        for &(n, first, count) in &self.runs {
-            match n {
-                1 => self.run_block::<1, W>(first, count, u, v, s_in, f),
-                2 => self.run_block::<2, W>(first, count, u, v, s_in, f),
-                3 => self.run_block::<3, W>(first, count, u, v, s_in, f),
-                UNROLLED => self.run_block::<UNROLLED, W>(first, count, u, v, s_in, f),
-                _ => {
-                    for e in first..first + count {
-                        let ts = &self.terms[self.term_start[e]..self.term_start[e + 1]];
-                        self.force_block::<W>(e, ts, u, v, s_in, f);
-                    }
+        for r in 0..self.runs.len() {
+            self.run_forces_block::<W>(r, u, v, s_in, f);
+        }
+    }
+
+    /// [`Self::forces_block`] of the elements of runs `runs` only (the
+    /// other rows of `f` are left as they are).
+    #[inline(always)]
+    pub fn forces_of_runs_block<const W: usize>(
+        &self,
+        runs: &[usize],
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        f: &mut [f64],
+    ) {
+        for &r in runs {
+            self.run_forces_block::<W>(r, u, v, s_in, f);
+        }
+    }
+
+    /// The forces of run `r`'s elements.
+    #[inline(always)]
+    fn run_forces_block<const W: usize>(
+        &self,
+        r: usize,
+        u: &[f64],
+        v: &[f64],
+        s_in: usize,
+        f: &mut [f64],
+    ) {
+        let (n, first, count) = self.runs[r];
+        match n {
+            1 => self.run_block::<1, W>(first, count, u, v, s_in, f),
+            2 => self.run_block::<2, W>(first, count, u, v, s_in, f),
+            3 => self.run_block::<3, W>(first, count, u, v, s_in, f),
+            UNROLLED => self.run_block::<UNROLLED, W>(first, count, u, v, s_in, f),
+            _ => {
+                for e in first..first + count {
+                    let ts = &self.terms[self.term_start[e]..self.term_start[e + 1]];
+                    self.force_block::<W>(e, ts, u, v, s_in, f);
                 }
             }
         }
@@ -180,4 +239,37 @@ impl ElementTable {
         }
         t
     }
+}
+
+/// The group of every DOF of `vehicle`: DOFs joined by an element share a
+/// group (union–find over the elements' terms); groups are numbered in
+/// order of their first DOF.
+fn groups(vehicle: &Vehicle) -> Vec<usize> {
+    let n = vehicle.n_dofs();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut d: usize) -> usize {
+        while parent[d] != d {
+            parent[d] = parent[parent[d]];
+            d = parent[d];
+        }
+        d
+    }
+    for el in &vehicle.elements {
+        for w in el.terms.windows(2) {
+            let (a, b) = (root(&mut parent, w[0].0), root(&mut parent, w[1].0));
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut number = vec![usize::MAX; n];
+    let mut next = 0;
+    (0..n)
+        .map(|d| {
+            let r = root(&mut parent, d);
+            if number[r] == usize::MAX {
+                number[r] = next;
+                next += 1;
+            }
+            number[r]
+        })
+        .collect()
 }

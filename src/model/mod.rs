@@ -12,8 +12,10 @@
 //! right-hand sides ("lanes") at once — frequencies of the FRF, or Monte
 //! Carlo samples — sharing one real time-varying operator; [`dense`] builds
 //! the same operator as matrices, for the LTI solves, the perturbation's
-//! time averages and the tests.
+//! time averages and the tests; [`activity`] narrows a solve from rest to
+//! the rows the train reaches.
 
+pub mod activity;
 pub mod bridge;
 pub mod dense;
 pub(crate) mod elements;
@@ -29,6 +31,7 @@ pub mod system;
 pub(crate) mod testing;
 pub mod vehicle;
 
+pub use activity::Activity;
 pub use bridge::{Bridge, Mode, Span};
 pub use observable::{Observable, Quantity, Response};
 pub use operator::{Configuration, Excitation};

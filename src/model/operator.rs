@@ -30,6 +30,25 @@ pub struct Configuration {
     /// `φ_m(x_i)`, `loads[load_start[m]..load_start[m + 1]]` in wheel order.
     loads: Vec<(usize, f64)>,
     load_start: Vec<usize>,
+    /// The rows the kernels form: every one unless a solve from rest
+    /// narrows them ([`super::activity::Activity::restrict`]).
+    pub(crate) live: LiveRows,
+}
+
+/// The rows of the coupled system that a kernel forms in a configuration:
+/// rows left out keep their values (exact zeros of a bridge still at rest,
+/// or the frozen state of a car that has left the bridge and that no
+/// output reads).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct LiveRows {
+    /// Vehicle DOFs, ascending.
+    pub vehicle_dofs: Vec<usize>,
+    /// Runs of elements ([`super::elements::ElementTable`]), ascending.
+    pub runs: Vec<usize>,
+    /// Wheels, ascending.
+    pub wheels: Vec<usize>,
+    /// Bridge modes, ascending.
+    pub modes: Vec<usize>,
 }
 
 /// The modes under one wheel (those of the span it is on; none off the bridge).
@@ -134,6 +153,12 @@ impl System {
                 .collect(),
             loads: Vec::with_capacity(self.n_wheels() * n),
             load_start: vec![0; self.bridge.n_modes() + 1],
+            live: LiveRows {
+                vehicle_dofs: (0..self.vehicle.n_dofs()).collect(),
+                runs: (0..self.elements().run_groups().len()).collect(),
+                wheels: (0..self.n_wheels()).collect(),
+                modes: (0..self.bridge.n_modes()).collect(),
+            },
         }
     }
 
@@ -189,12 +214,16 @@ impl System {
         sink: &mut impl RowSink<W>,
         rows: Rows,
     ) {
+        let live = &cfg.live;
         let (ef, cf) = scratch.split_at_mut(self.elements().len() * W);
-        self.elements().forces_block::<W>(x.u, x.v, x.stride, ef);
+        self.elements()
+            .forces_of_runs_block::<W>(&live.runs, x.u, x.v, x.stride, ef);
         self.contact_rows_block::<W>(cfg, exc, x, cf, W);
         let im = self.inv_mass();
-        for (d, &wheel) in self.elements().wheels_of_dofs().iter().enumerate() {
+        let wheels_of = self.elements().wheels_of_dofs();
+        for &d in &live.vehicle_dofs {
             let mut t = self.elements().gather_block::<W>(d, ef);
+            let wheel = wheels_of[d];
             if let Some(i) = wheel {
                 let f = row::<W>(cf, i, W);
                 for l in 0..W {
@@ -207,7 +236,8 @@ impl System {
             return;
         }
         let nv = self.vehicle.n_dofs();
-        for (m, mode) in self.bridge.modes.iter().enumerate() {
+        for &m in &live.modes {
+            let mode = &self.bridge.modes[m];
             lane_barrier();
             let (q, qd) = (x.u_row::<W>(nv + m), x.v_row::<W>(nv + m));
             let mut t = [0.0; W];
@@ -274,7 +304,8 @@ impl System {
     ) {
         let speed = self.speed;
         let nv = self.vehicle.n_dofs();
-        for (i, (w, wheel)) in cfg.wheels.iter().zip(&self.vehicle.wheelsets).enumerate() {
+        for &i in &cfg.live.wheels {
+            let (w, wheel) = (&cfg.wheels[i], &self.vehicle.wheelsets[i]);
             lane_barrier();
             let (kc, cc) = (self.contacts[i].stiffness, self.contacts[i].damping);
             let mut delta = x.u_row::<W>(wheel.dof);

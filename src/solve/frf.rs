@@ -21,7 +21,7 @@ use super::step_map::tabulate::{Tabulable, tabulate};
 use crate::lanes::{RowSink, StateRows};
 use crate::model::observable::evaluate_all;
 use crate::model::operator::Rows;
-use crate::model::{Configuration, Excitation, Observable, System};
+use crate::model::{Activity, Configuration, Excitation, Observable, System};
 
 /// The exact coupled system driven by the track input of `stages`.
 struct ExactFrf<'a, I> {
@@ -61,12 +61,26 @@ pub fn solve_exact(
     freqs_hz: &[f64],
     observables: &[Observable],
 ) -> FrfChunk {
+    solve_exact_narrowed(sys, schedule, freqs_hz, observables, true)
+}
+
+/// [`solve_exact`], forming only the rows the train reaches (`narrow`, see
+/// [`Activity`]) or every row (the plain lane kernel, the same bits).
+pub(crate) fn solve_exact_narrowed(
+    sys: &System,
+    schedule: &Schedule,
+    freqs_hz: &[f64],
+    observables: &[Observable],
+    narrow: bool,
+) -> FrfChunk {
     let lanes = 2 * freqs_hz.len();
     let mut out = FrfChunk::zeros(freqs_hz, schedule.grid.len(), observables.len());
-    let mut exact = ExactFrf {
-        sys,
-        stages: HarmonicStages::new(sys, freqs_hz),
-    };
+    let activity = narrow.then(|| Activity::new(sys, observables));
+    let mut stages = HarmonicStages::new(sys, freqs_hz);
+    if let Some(a) = &activity {
+        stages = stages.narrowed_to(a.clone());
+    }
+    let mut exact = ExactFrf { sys, stages };
     let mut cfg = sys.new_configuration();
     let (mut u, mut v) = initial_state(sys, freqs_hz);
     let mut state = OutputState::default();
@@ -79,7 +93,11 @@ pub fn solve_exact(
         &mut v,
         |k, ex, u, v| {
             let t = schedule.grid.time(k);
-            ex.sys.configure(t, schedule.output_side(k), &mut cfg);
+            let side = schedule.output_side(k);
+            ex.sys.configure(t, side, &mut cfg);
+            if let Some(a) = &activity {
+                a.restrict(ex.sys, side, &mut cfg);
+            }
             ex.stages.harmonic.fill(t);
             let exc = ex.stages.harmonic.excitation();
             let r = state.response(ex.sys, &cfg, exc, StateRows::all(u, v, lanes));

@@ -23,7 +23,7 @@ use std::f64::consts::PI;
 
 use super::lti::vehicle_on_rigid_track;
 use super::schedule::{TIME_TOL, stage_index};
-use crate::model::{Configuration, Excitation, System};
+use crate::model::{Activity, Configuration, Excitation, System};
 
 /// Complex numbers as separate real and imaginary parts.
 #[derive(Debug, Clone)]
@@ -311,6 +311,8 @@ pub(crate) struct HarmonicStages {
     input: [StageInput; 3],
     pub harmonic: Harmonic,
     pub lanes: usize,
+    /// Narrows each stage to the rows the train reaches ([`Self::narrowed_to`]).
+    activity: Option<Activity>,
 }
 
 impl HarmonicStages {
@@ -322,6 +324,16 @@ impl HarmonicStages {
             input: std::array::from_fn(|_| StageInput::new(len)),
             harmonic,
             lanes: 2 * freqs_hz.len(),
+            activity: None,
+        }
+    }
+
+    /// The stages narrowed to the rows the train reaches (a solve from rest
+    /// whose kernel reads the configuration's rows).
+    pub fn narrowed_to(self, activity: Activity) -> Self {
+        HarmonicStages {
+            activity: Some(activity),
+            ..self
         }
     }
 }
@@ -329,6 +341,9 @@ impl HarmonicStages {
 impl StageSource for HarmonicStages {
     fn prepare(&mut self, sys: &System, k: usize, t: f64, side: f64) {
         sys.configure(t, side, &mut self.cfg[k]);
+        if let Some(a) = &self.activity {
+            a.restrict(sys, side, &mut self.cfg[k]);
+        }
         if k == 0 {
             // The last stage of the previous step was at this time.
             self.input.swap(0, 2);

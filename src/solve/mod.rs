@@ -20,6 +20,8 @@ pub(crate) mod averaged;
 pub mod chunk;
 pub mod frf;
 pub(crate) mod input;
+#[cfg(test)]
+mod long_train;
 pub mod lti;
 pub mod mean;
 pub mod method;

@@ -12,7 +12,7 @@ use super::schedule::{Schedule, TimeGrid};
 use crate::lanes::{RowSink, StateRows};
 use crate::model::observable::evaluate_all;
 use crate::model::operator::Rows;
-use crate::model::{Configuration, Excitation, Observable, System};
+use crate::model::{Activity, Configuration, Excitation, Observable, System};
 use crate::track::samples::{Components, ProfileBatch, phases};
 
 /// Output time histories of a batch of samples: `values[(o * times + n) * samples + s]`.
@@ -90,6 +90,8 @@ struct McSystem<'a, P> {
     /// Integrate the vehicle's DOFs alone (the run-in: every wheel on rigid
     /// track before the bridge, the bridge at rest).
     vehicle_only: bool,
+    /// Narrows each stage to the rows the train reaches (a solve from rest).
+    activity: Option<Activity>,
 }
 
 impl<P: LaneSource> McSystem<'_, P> {
@@ -97,6 +99,9 @@ impl<P: LaneSource> McSystem<'_, P> {
     fn fill(&mut self, k: usize, t: f64, side: f64) {
         let (t, side) = (t + self.offset, side + self.offset);
         self.sys.configure(t, side, &mut self.cfg[k]);
+        if let Some(a) = &self.activity {
+            a.restrict(self.sys, side, &mut self.cfg[k]);
+        }
         assert!(
             !self.vehicle_only || self.cfg[k].wheels.iter().all(|w| w.len == 0),
             "the vehicle alone only while every wheel is off the bridge"
@@ -123,7 +128,13 @@ impl<P: LaneSource> McSystem<'_, P> {
 }
 
 impl<'a, P: LaneSource> McSystem<'a, P> {
-    fn new(sys: &'a System, profiles: P, offset: f64, vehicle_only: bool) -> Self {
+    fn new(
+        sys: &'a System,
+        profiles: P,
+        offset: f64,
+        vehicle_only: bool,
+        activity: Option<Activity>,
+    ) -> Self {
         let len = sys.n_wheels() * profiles.lanes();
         McSystem {
             sys,
@@ -133,6 +144,7 @@ impl<'a, P: LaneSource> McSystem<'a, P> {
             profiles,
             offset,
             vehicle_only,
+            activity,
         }
     }
 
@@ -224,6 +236,19 @@ pub fn simulate_profiles<P: LaneSource>(
     profiles: P,
     run_in: f64,
 ) -> McHistories {
+    simulate_profiles_narrowed(sys, schedule, observables, profiles, run_in, true)
+}
+
+/// [`simulate_profiles`], forming only the rows the train reaches
+/// (`narrow`, see [`Activity`]) or every row (the same bits).
+pub(crate) fn simulate_profiles_narrowed<P: LaneSource>(
+    sys: &System,
+    schedule: &Schedule,
+    observables: &[Observable],
+    profiles: P,
+    run_in: f64,
+    narrow: bool,
+) -> McHistories {
     let lanes = profiles.lanes();
     let n = sys.n_dofs();
     let run_in_grid = TimeGrid::new(run_in, schedule.grid.step);
@@ -231,7 +256,8 @@ pub fn simulate_profiles<P: LaneSource>(
     // Every wheel is behind the leading one (a validated study's vehicle,
     // `e_i ≥ 0`), so none reaches the bridge before t = 0.
     let vehicle_only = sys.speed > 0.0 && sys.vehicle.wheelsets.iter().all(|w| w.offset >= 0.0);
-    let mut mc = McSystem::new(sys, profiles, -run_in, vehicle_only);
+    let activity = narrow.then(|| Activity::new(sys, observables));
+    let mut mc = McSystem::new(sys, profiles, -run_in, vehicle_only, activity);
     let (mut u, mut v) = (vec![0.0; n * lanes], vec![0.0; n * lanes]);
     let warm = Schedule::new(run_in_grid, schedule.substeps, &[]);
     mc.run_in(&warm, &mut u, &mut v);
@@ -287,7 +313,7 @@ mod tests {
         let lanes = 11;
         let state = |vehicle_only| {
             let profiles: Vec<_> = (0..lanes).map(|l| Wave(l as f64)).collect();
-            let mut mc = McSystem::new(&sys, profiles, -warm.grid.end(), vehicle_only);
+            let mut mc = McSystem::new(&sys, profiles, -warm.grid.end(), vehicle_only, None);
             let n = sys.n_dofs() * lanes;
             let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
             mc.run_in(&warm, &mut u, &mut v);
