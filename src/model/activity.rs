@@ -13,7 +13,7 @@
 //! only rows that are formed with it. The unit-input tabulation of the
 //! step maps starts from unit states, not from rest, and never narrows.
 
-use super::observable::Observable;
+use super::observable::{Observable, Quantity};
 use super::operator::Configuration;
 use super::system::System;
 
@@ -26,6 +26,12 @@ pub struct Activity {
     /// Per bridge mode: the first and last span whose wheels load it, and
     /// whether an output reads it.
     modes: Vec<ModeReach>,
+    /// What the outputs read of an output time's response (beyond the
+    /// state): vehicle DOFs and modes as accelerations, wheels' contact
+    /// forces.
+    accelerations: Vec<usize>,
+    mode_accelerations: Vec<usize>,
+    forces: Vec<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -83,20 +89,87 @@ impl Activity {
             }
         }
         let nv = sys.vehicle.n_dofs();
-        let mut read = |d: usize| match d.checked_sub(nv) {
-            None => groups[group_of[d]].observed = true,
-            Some(m) => modes[m].observed = true,
+        let (mut accelerations, mut forces) = (Vec::new(), Vec::new());
+        let mut read = |d: usize, accelerated: bool| {
+            match d.checked_sub(nv) {
+                None => groups[group_of[d]].observed = true,
+                Some(m) => modes[m].observed = true,
+            }
+            if accelerated {
+                accelerations.push(d);
+            }
         };
         for o in observables {
+            let accelerated = |q: &Quantity| *q == Quantity::Acceleration;
             match o {
-                Observable::Dof { dof, .. } => read(*dof),
-                Observable::BridgePoint { first, shapes, .. } => {
-                    (*first..first + shapes.len()).for_each(&mut read)
+                Observable::Dof { dof, quantity } => read(*dof, accelerated(quantity)),
+                Observable::BridgePoint {
+                    first,
+                    shapes,
+                    quantity,
+                } => (*first..first + shapes.len()).for_each(|d| read(d, accelerated(quantity))),
+                Observable::ContactForce { wheel } => {
+                    read(sys.vehicle.wheelsets[*wheel].dof, false);
+                    forces.push(*wheel);
                 }
-                Observable::ContactForce { wheel } => read(sys.vehicle.wheelsets[*wheel].dof),
             }
         }
-        Activity { groups, modes }
+        accelerations.sort_unstable();
+        accelerations.dedup();
+        forces.sort_unstable();
+        forces.dedup();
+        let split = accelerations.partition_point(|&d| d < nv);
+        let mode_accelerations = accelerations
+            .split_off(split)
+            .iter()
+            .map(|d| d - nv)
+            .collect();
+        Activity {
+            groups,
+            modes,
+            accelerations,
+            mode_accelerations,
+            forces,
+        }
+    }
+
+    /// Narrows `cfg` (configured for an output time) to the rows the
+    /// outputs read of the response there ([`super::Response`]): the
+    /// accelerations of the DOFs and modes read as accelerations and the
+    /// contact forces read, with what forming them needs (the elements of
+    /// those DOFs' cars, the contact rows of their wheels and of every
+    /// wheel on those modes). Displacements and velocities are the state
+    /// itself. The rows left out of the response are zeros no output reads.
+    pub fn restrict_to_outputs(&self, sys: &System, cfg: &mut Configuration) {
+        let wheels_of = sys.elements().wheels_of_dofs();
+        let live = &mut cfg.live;
+        live.vehicle_dofs.clone_from(&self.accelerations);
+        live.runs.clear();
+        live.wheels.clone_from(&self.forces);
+        for g in self.groups.iter().filter(|g| {
+            g.dofs
+                .iter()
+                .any(|&d| self.accelerations.binary_search(&d).is_ok())
+        }) {
+            live.runs.extend_from_slice(&g.runs);
+        }
+        live.wheels
+            .extend(self.accelerations.iter().filter_map(|&d| wheels_of[d]));
+        live.wheels.extend(
+            cfg.wheels
+                .iter()
+                .enumerate()
+                .filter(|(_, w)| {
+                    self.mode_accelerations
+                        .iter()
+                        .any(|&m| (w.first_mode..w.first_mode + w.len).contains(&m))
+                })
+                .map(|(i, _)| i),
+        );
+        live.runs.sort_unstable();
+        live.wheels.sort_unstable();
+        live.wheels.dedup();
+        live.modes.clone_from(&self.mode_accelerations);
     }
 
     /// Narrows `cfg` (configured at `side` by [`System::configure`]) to the
@@ -150,7 +223,6 @@ impl Activity {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::observable::Quantity;
     use crate::model::testing::paper_system_with;
     use crate::model::{FourAxleParams, Vehicle};
 

@@ -390,7 +390,7 @@ impl System {
                     let block = x.block(first);
                     self.accelerations_rows::<W>(cfg, exc, block, s, &mut store, Rows::All);
                     if let Some(f) = forces.as_deref_mut() {
-                        for i in 0..self.n_wheels() {
+                        for &i in &cfg.live.wheels {
                             let fi = *row::<W>(&s[ne * W..], i, W);
                             *row_mut::<W>(&mut f[first..], i, lanes) = fi;
                         }

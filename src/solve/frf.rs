@@ -96,7 +96,7 @@ pub(crate) fn solve_exact_narrowed(
             let side = schedule.output_side(k);
             ex.sys.configure(t, side, &mut cfg);
             if let Some(a) = &activity {
-                a.restrict(ex.sys, side, &mut cfg);
+                a.restrict_to_outputs(ex.sys, &mut cfg);
             }
             ex.stages.harmonic.fill(t);
             let exc = ex.stages.harmonic.excitation();

@@ -272,6 +272,9 @@ pub(crate) fn simulate_profiles_narrowed<P: LaneSource>(
         // The output stage reuses stage 0's buffers: the next substep
         // prepares them again.
         m.fill(0, t, schedule.output_side(k));
+        if let Some(a) = &m.activity {
+            a.restrict_to_outputs(m.sys, &mut m.cfg[0]);
+        }
         let x = StateRows::all(u, v, lanes);
         let r = out.response(m.sys, &m.cfg[0], m.excitation(0), x);
         evaluate_all(observables, m.sys, r, true, &mut rows);
