@@ -50,11 +50,28 @@ struct ModeReach {
 }
 
 impl Activity {
-    /// The groups and modes of `sys`, and which of them `observables` read.
-    pub fn new(sys: &System, observables: &[Observable]) -> Self {
+    /// The groups and modes of `sys`, and which of them `observables` read;
+    /// `None` unless the train moves forward (`v > 0`) over spans that
+    /// follow each other without gaps, the motion the narrowing assumes
+    /// (every wheel meets the spans in order, and each once).
+    pub fn new(sys: &System, observables: &[Observable]) -> Option<Self> {
+        let spans = &sys.bridge.spans;
+        let tol = 1e-9 * sys.bridge.end().abs().max(1.0);
+        let contiguous = spans
+            .windows(2)
+            .all(|w| (w[0].start + w[0].length - w[1].start).abs() <= tol);
+        (sys.speed > 0.0 && contiguous).then(|| Self::of(sys, observables))
+    }
+
+    fn of(sys: &System, observables: &[Observable]) -> Self {
         let elements = sys.elements();
         let group_of = elements.groups();
-        let count = group_of.iter().map(|g| g + 1).max().unwrap_or(0);
+        let count = group_of
+            .iter()
+            .chain(elements.run_groups())
+            .map(|g| g + 1)
+            .max()
+            .unwrap_or(0);
         let mut groups: Vec<Group> = (0..count)
             .map(|_| Group {
                 wheels: Vec::new(),
@@ -190,17 +207,17 @@ impl Activity {
                 None => spans + 1,
             }
         };
-        let places: Vec<usize> = (0..sys.n_wheels()).map(place).collect();
-        let (lead, last) = (
-            places.iter().copied().max().unwrap_or(0),
-            places.iter().copied().min().unwrap_or(0),
-        );
+        let (lead, last) = (0..sys.n_wheels())
+            .map(place)
+            .fold((0, usize::MAX), |(lead, last), p| {
+                (lead.max(p), last.min(p))
+            });
         let live = &mut cfg.live;
         live.vehicle_dofs.clear();
         live.runs.clear();
         live.wheels.clear();
         for g in &self.groups {
-            if g.observed || g.wheels.iter().any(|&i| places[i] <= spans) {
+            if g.observed || g.wheels.iter().any(|&i| place(i) <= spans) {
                 live.vehicle_dofs.extend_from_slice(&g.dofs);
                 live.runs.extend_from_slice(&g.runs);
                 live.wheels.extend_from_slice(&g.wheels);
@@ -231,6 +248,19 @@ mod tests {
         paper_system_with(Vehicle::train(&vec![coach; 3], &[7.5; 3]))
     }
 
+    /// The narrowing assumes the train moves forward over contiguous spans:
+    /// otherwise there is none.
+    #[test]
+    fn no_narrowing_backwards_or_over_gaps() {
+        let mut sys = three_coaches();
+        assert!(Activity::new(&sys, &[]).is_some());
+        sys.speed = -sys.speed;
+        assert!(Activity::new(&sys, &[]).is_none());
+        sys.speed = -sys.speed;
+        sys.bridge.spans[2].start += 1.0;
+        assert!(Activity::new(&sys, &[]).is_none());
+    }
+
     /// The cars of a train are its groups, and the rows formed follow the
     /// train along the bridge: spans ahead at rest, cars and spans behind
     /// left out unless read.
@@ -248,7 +278,7 @@ mod tests {
             },
             Observable::bridge_point(&sys, 0, 0.5, Quantity::Displacement),
         ];
-        let act = Activity::new(&sys, &obs);
+        let act = Activity::new(&sys, &obs).expect("a train moving forward over contiguous spans");
         let mut cfg = sys.new_configuration();
         let live_at = |t: f64, cfg: &mut Configuration| {
             sys.configure(t, t, cfg);

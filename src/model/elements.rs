@@ -106,9 +106,9 @@ impl ElementTable {
         self.constants.len()
     }
 
-    /// The group of every vehicle DOF: the parts of the vehicle that no
-    /// element couples (the cars of a train), numbered from 0 in order of
-    /// their first DOF.
+    /// The group of every vehicle DOF: the connected parts of the vehicle
+    /// (DOFs joined through elements; the cars of a train), numbered from 0
+    /// in order of their first DOF.
     pub fn groups(&self) -> &[usize] {
         &self.group_of_dof
     }

@@ -35,10 +35,14 @@ pub struct Configuration {
     pub(crate) live: LiveRows,
 }
 
-/// The rows of the coupled system that a kernel forms in a configuration:
-/// rows left out keep their values (exact zeros of a bridge still at rest,
-/// or the frozen state of a car that has left the bridge and that no
-/// output reads).
+/// The rows of the coupled system that a kernel forms in a configuration.
+/// In an RK4 stage a row left out keeps its value: an exact zero of a mode
+/// no wheel has loaded yet, or the frozen state of a car or mode the train
+/// has left behind and that no output reads. At an output time the rows
+/// left out are those no output reads. [`System::configure`] leaves them
+/// as they are: a narrowed configuration is narrowed again after each
+/// `configure` ([`super::activity::Activity::restrict`]); one never
+/// narrowed forms every row.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub(crate) struct LiveRows {
     /// Vehicle DOFs, ascending.
@@ -190,12 +194,14 @@ impl System {
 
     /// Accelerations of the full time-varying system on one block,
     /// `a = M⁻¹ (input − C(t) u̇ − K(t) u)`, handed to `sink.put(d, a_d)` row by
-    /// row in DOF order (each row once, already scaled by `1/M_dd`).
+    /// row in DOF order (each row once, already scaled by `1/M_dd`), for the
+    /// rows `cfg` forms ([`LiveRows`]; every row unless a solve from rest
+    /// narrowed it).
     ///
     /// The forces are gathered per DOF rather than scattered per element
     /// and wheel, so each row is formed in registers and leaves once (the
     /// caller can fold it straight into its own update): first the element
-    /// forces and the contact forces `F_i` of every wheel into `scratch`
+    /// forces and the contact forces `F_i` of the formed wheels into `scratch`
     /// ([`Self::scratch_rows`] rows of stride `W`), then per vehicle DOF
     /// `0 − Σ b·f_e − F_i`, per mode `0 − (k q + c q̇) + Σ_i φ(x_i)(F_i +
     /// P_i)`. Per lane these are the operations of the scatter (the test
@@ -288,8 +294,9 @@ impl System {
         }
     }
 
-    /// The dynamic contact force `F_i = k_c δ_i + c_c δ̇_i` of every wheel on
-    /// one block into row `i` of `f` (stride `s_f`). Per wheel `i` and lane:
+    /// The dynamic contact force `F_i = k_c δ_i + c_c δ̇_i` of every wheel
+    /// `cfg` forms ([`LiveRows::wheels`]) on one block into row `i` of `f`
+    /// (stride `s_f`); the other rows are left as they are. Per wheel `i` and lane:
     /// `δ = z_w − g·q − r`, `δ̇ = ż_w − g·q̇ − v·g'·q − ṙ` (Eq. 30 with the
     /// convective term), `F = k_c δ + c_c δ̇`; the block's track input is
     /// `exc.r[i * stride + x.first ..]`.
@@ -340,8 +347,8 @@ impl System {
     }
 
     /// The dynamic contact forces `F_i = k_c δ_i + c_c δ̇_i` of every lane
-    /// of `x` ([`StateRows::all`]) into `forces[i * lanes + l]` (see
-    /// `contact_rows_block`).
+    /// of `x` ([`StateRows::all`]) into `forces[i * lanes + l]`, for the
+    /// wheels `cfg` forms (see `contact_rows_block`).
     pub fn contact_forces(
         &self,
         cfg: &Configuration,
@@ -363,7 +370,8 @@ impl System {
 
     /// Accelerations of the full time-varying system for every lane of `x`
     /// ([`StateRows::all`]): `a = M⁻¹ (input − C(t) u̇ − K(t) u)`; with
-    /// `forces`, the dynamic contact forces at `forces[i * lanes + l]`. The
+    /// `forces`, the dynamic contact forces at `forces[i * lanes + l]`; both
+    /// for the rows `cfg` forms (the others are left as they are). The
     /// kernel of the RK4 stages (`accelerations_rows`); `scratch` is its
     /// work space, sized here once and reused by later calls. Compiled for
     /// AVX-512 or AVX2 with FMA when the CPU has them

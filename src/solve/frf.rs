@@ -75,7 +75,11 @@ pub(crate) fn solve_exact_narrowed(
 ) -> FrfChunk {
     let lanes = 2 * freqs_hz.len();
     let mut out = FrfChunk::zeros(freqs_hz, schedule.grid.len(), observables.len());
-    let activity = narrow.then(|| Activity::new(sys, observables));
+    let activity = if narrow {
+        Activity::new(sys, observables)
+    } else {
+        None
+    };
     let mut stages = HarmonicStages::new(sys, freqs_hz);
     if let Some(a) = &activity {
         stages = stages.narrowed_to(a.clone());

@@ -328,8 +328,11 @@ impl HarmonicStages {
         }
     }
 
-    /// The stages narrowed to the rows the train reaches (a solve from rest
-    /// whose kernel reads the configuration's rows).
+    /// The stages narrowed to the rows the train reaches: for a solve from
+    /// rest whose kernel forms the configuration's rows only
+    /// (`System::accelerations_rows`). Not for the perturbation series,
+    /// whose kernel reads every wheel's contact row and whose averaged
+    /// operator couples every mode from the start.
     pub fn narrowed_to(self, activity: Activity) -> Self {
         HarmonicStages {
             activity: Some(activity),

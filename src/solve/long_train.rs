@@ -49,7 +49,7 @@ fn long_case() -> (System, Schedule, Vec<Observable>) {
 /// The narrowing leaves out a large share of the rows over the window:
 /// the test below exercises it, not a case where every row stays formed.
 fn narrowed_share(sys: &System, schedule: &Schedule, obs: &[Observable]) -> f64 {
-    let act = Activity::new(sys, obs);
+    let act = Activity::new(sys, obs).expect("a train moving forward over contiguous spans");
     let mut cfg = sys.new_configuration();
     let (mut formed, mut all) = (0, 0);
     for s in schedule.intervals.iter().flatten() {

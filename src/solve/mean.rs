@@ -80,7 +80,11 @@ pub(crate) fn solve_mean_narrowed(
     let mut ms = MeanSystem {
         sys,
         cfg: std::array::from_fn(|_| sys.new_configuration()),
-        activity: narrow.then(|| Activity::new(sys, observables)),
+        activity: if narrow {
+            Activity::new(sys, observables)
+        } else {
+            None
+        },
     };
     let mut cfg = sys.new_configuration();
     let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);

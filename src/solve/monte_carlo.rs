@@ -256,7 +256,11 @@ pub(crate) fn simulate_profiles_narrowed<P: LaneSource>(
     // Every wheel is behind the leading one (a validated study's vehicle,
     // `e_i ≥ 0`), so none reaches the bridge before t = 0.
     let vehicle_only = sys.speed > 0.0 && sys.vehicle.wheelsets.iter().all(|w| w.offset >= 0.0);
-    let activity = narrow.then(|| Activity::new(sys, observables));
+    let activity = if narrow {
+        Activity::new(sys, observables)
+    } else {
+        None
+    };
     let mut mc = McSystem::new(sys, profiles, -run_in, vehicle_only, activity);
     let (mut u, mut v) = (vec![0.0; n * lanes], vec![0.0; n * lanes]);
     let warm = Schedule::new(run_in_grid, schedule.substeps, &[]);

@@ -211,6 +211,13 @@ impl<I> Series<'_, I> {
 impl<I: StageSource> Staged for Series<'_, I> {
     fn prepare(&mut self, k: usize, t: f64, side: f64) {
         self.stages.prepare(self.sys, k, t, side);
+        // `rows_block` reads every wheel's contact row: a narrowed
+        // configuration would leave some stale.
+        assert_eq!(
+            self.stages.stage(k).0.live.wheels.len(),
+            self.sys.n_wheels(),
+            "the series forms every row"
+        );
     }
 
     fn scratch_rows(&self) -> usize {

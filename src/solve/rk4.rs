@@ -25,8 +25,9 @@ pub trait Staged {
 
     /// Accelerations of the block of `W` lanes `x` at prepared stage `k`
     /// (its rows of the stage's `u`, `v`); row `d` of the result goes to
-    /// `sink.put(d, a_d)`, once for every DOF (so the integrator can fold it
-    /// into its stage update at once). `scratch` has [`Self::scratch_rows`]
+    /// `sink.put(d, a_d)`, at most once per DOF (so the integrator can fold
+    /// it into its stage update at once); a row not put keeps its state
+    /// over the substep, and its stage values are not to be read. `scratch` has [`Self::scratch_rows`]
     /// rows of stride `W`. Implementations should be `#[inline(always)]` so
     /// that they are compiled into the integrator's vectorised code.
     fn accelerations<const W: usize>(

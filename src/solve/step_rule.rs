@@ -21,8 +21,14 @@
 //! ```
 //!
 //! with `‖X‖₂ ≤ sqrt(‖X‖₁‖X‖∞)` (the largest column and row sums of `|X|`).
-//! The operator is smooth between support crossings, so the bound is taken
-//! at the midpoint of every interval between them and on rigid track.
+//! The bound holds at each time it is taken. Like the eigenvalue rule it
+//! replaced, it is sampled at the midpoint of every interval between
+//! support crossings and on rigid track: between crossings only the mode
+//! shapes under the wheels change, smoothly, so the samples stand for their
+//! intervals (on the paper case the bound on a 1 ms grid is within 0.5 % of
+//! its largest sample, and both are 14 % above the largest `|λ|`), and the
+//! rule keeps a wide margin to RK4's stability limit (`θ = 0.5` against
+//! 2.8).
 
 use std::f64::consts::PI;
 
@@ -32,8 +38,8 @@ use crate::model::{Configuration, System};
 /// Accuracy bound `ω_max·h` of the automatic rule.
 pub const THETA: f64 = 0.5;
 
-/// An upper bound of the largest `|λ|` (rad/s) of the first-order system
-/// over the window (see the module doc).
+/// An upper bound of the largest `|λ|` (rad/s) of the first-order system,
+/// sampled over the window (see the module doc).
 pub fn fastest_rate(sys: &System, grid: &TimeGrid) -> f64 {
     let mut op = SparseOperator::new(sys);
     let mut cfg = sys.new_configuration();
