@@ -558,12 +558,11 @@ fn viaduct_doc(cars: u32, spans: usize) -> StudyDoc {
     train[1].count = Some(cars - 2);
     let r = resolve(&doc);
     doc.time.end = (30.0 * spans as f64 + r.system.vehicle.wheelbase()) / r.system.speed + 0.01;
-    doc.outputs
-        .retain(|o| o.dof.as_deref().is_none_or(|d| d.starts_with("vehicle1.")));
     doc.outputs.retain(|o| {
-        o.bridge_point
-            .as_ref()
-            .is_none_or(|p| p.span as usize <= spans)
+        o.dof.as_deref().is_none_or(|d| d.starts_with("vehicle1."))
+            && o.bridge_point
+                .as_ref()
+                .is_none_or(|p| p.span as usize <= spans)
             && o.contact_force.is_none_or(|w| w == 1)
     });
     doc

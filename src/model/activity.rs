@@ -14,7 +14,7 @@
 //! step maps starts from unit states, not from rest, and never narrows.
 
 use super::observable::{Observable, Quantity};
-use super::operator::Configuration;
+use super::operator::{Configuration, LiveRows};
 use super::system::System;
 
 /// What the restriction needs of a system and its outputs (built once per solve).
@@ -26,12 +26,13 @@ pub struct Activity {
     /// Per bridge mode: the first and last span whose wheels load it, and
     /// whether an output reads it.
     modes: Vec<ModeReach>,
-    /// What the outputs read of an output time's response (beyond the
-    /// state): vehicle DOFs and modes as accelerations, wheels' contact
-    /// forces.
-    accelerations: Vec<usize>,
+    /// The rows an output time forms whatever the wheels' places: the
+    /// vehicle DOFs read as accelerations with their cars' runs and their
+    /// wheels, and the wheels whose contact forces are read
+    /// ([`Self::restrict_to_outputs`] adds the wheels on `mode_accelerations`).
+    output_rows: LiveRows,
+    /// The modes read as accelerations.
     mode_accelerations: Vec<usize>,
-    forces: Vec<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -133,20 +134,33 @@ impl Activity {
         }
         accelerations.sort_unstable();
         accelerations.dedup();
-        forces.sort_unstable();
-        forces.dedup();
         let split = accelerations.partition_point(|&d| d < nv);
         let mode_accelerations = accelerations
             .split_off(split)
             .iter()
             .map(|d| d - nv)
             .collect();
+        let read_cars = groups.iter().filter(|g| {
+            g.dofs
+                .iter()
+                .any(|d| accelerations.binary_search(d).is_ok())
+        });
+        let mut runs: Vec<usize> = read_cars.flat_map(|g| g.runs.iter().copied()).collect();
+        runs.sort_unstable();
+        let wheels_of = elements.wheels_of_dofs();
+        forces.extend(accelerations.iter().filter_map(|&d| wheels_of[d]));
+        forces.sort_unstable();
+        forces.dedup();
         Activity {
             groups,
             modes,
-            accelerations,
+            output_rows: LiveRows {
+                vehicle_dofs: accelerations,
+                runs,
+                wheels: forces,
+                modes: Vec::new(),
+            },
             mode_accelerations,
-            forces,
         }
     }
 
@@ -157,21 +171,11 @@ impl Activity {
     /// those DOFs' cars, the contact rows of their wheels and of every
     /// wheel on those modes). Displacements and velocities are the state
     /// itself. The rows left out of the response are zeros no output reads.
-    pub fn restrict_to_outputs(&self, sys: &System, cfg: &mut Configuration) {
-        let wheels_of = sys.elements().wheels_of_dofs();
+    pub fn restrict_to_outputs(&self, cfg: &mut Configuration) {
         let live = &mut cfg.live;
-        live.vehicle_dofs.clone_from(&self.accelerations);
-        live.runs.clear();
-        live.wheels.clone_from(&self.forces);
-        for g in self.groups.iter().filter(|g| {
-            g.dofs
-                .iter()
-                .any(|&d| self.accelerations.binary_search(&d).is_ok())
-        }) {
-            live.runs.extend_from_slice(&g.runs);
-        }
-        live.wheels
-            .extend(self.accelerations.iter().filter_map(|&d| wheels_of[d]));
+        live.vehicle_dofs.clone_from(&self.output_rows.vehicle_dofs);
+        live.runs.clone_from(&self.output_rows.runs);
+        live.wheels.clone_from(&self.output_rows.wheels);
         live.wheels.extend(
             cfg.wheels
                 .iter()
@@ -183,7 +187,6 @@ impl Activity {
                 })
                 .map(|(i, _)| i),
         );
-        live.runs.sort_unstable();
         live.wheels.sort_unstable();
         live.wheels.dedup();
         live.modes.clone_from(&self.mode_accelerations);

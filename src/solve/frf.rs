@@ -80,10 +80,7 @@ pub(crate) fn solve_exact_narrowed(
     } else {
         None
     };
-    let mut stages = HarmonicStages::new(sys, freqs_hz);
-    if let Some(a) = &activity {
-        stages = stages.narrowed_to(a.clone());
-    }
+    let stages = HarmonicStages::new(sys, freqs_hz).narrowed_to(activity);
     let mut exact = ExactFrf { sys, stages };
     let mut cfg = sys.new_configuration();
     let (mut u, mut v) = initial_state(sys, freqs_hz);
@@ -99,8 +96,8 @@ pub(crate) fn solve_exact_narrowed(
             let t = schedule.grid.time(k);
             let side = schedule.output_side(k);
             ex.sys.configure(t, side, &mut cfg);
-            if let Some(a) = &activity {
-                a.restrict_to_outputs(ex.sys, &mut cfg);
+            if let Some(a) = ex.stages.activity() {
+                a.restrict_to_outputs(&mut cfg);
             }
             ex.stages.harmonic.fill(t);
             let exc = ex.stages.harmonic.excitation();

@@ -333,11 +333,13 @@ impl HarmonicStages {
     /// (`System::accelerations_rows`). Not for the perturbation series,
     /// whose kernel reads every wheel's contact row and whose averaged
     /// operator couples every mode from the start.
-    pub fn narrowed_to(self, activity: Activity) -> Self {
-        HarmonicStages {
-            activity: Some(activity),
-            ..self
-        }
+    pub fn narrowed_to(self, activity: Option<Activity>) -> Self {
+        HarmonicStages { activity, ..self }
+    }
+
+    /// What the stages are narrowed by, if anything.
+    pub fn activity(&self) -> Option<&Activity> {
+        self.activity.as_ref()
     }
 }
 

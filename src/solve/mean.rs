@@ -95,7 +95,7 @@ pub(crate) fn solve_mean_narrowed(
         let side = schedule.output_side(k);
         m.sys.configure(t, side, &mut cfg);
         if let Some(a) = &m.activity {
-            a.restrict_to_outputs(m.sys, &mut cfg);
+            a.restrict_to_outputs(&mut cfg);
         }
         let x = StateRows::all(u, v, 1);
         let r = out.response(m.sys, &cfg, Excitation::STATIC_LOADS, x);

@@ -277,7 +277,7 @@ pub(crate) fn simulate_profiles_narrowed<P: LaneSource>(
         // prepares them again.
         m.fill(0, t, schedule.output_side(k));
         if let Some(a) = &m.activity {
-            a.restrict_to_outputs(m.sys, &mut m.cfg[0]);
+            a.restrict_to_outputs(&mut m.cfg[0]);
         }
         let x = StateRows::all(u, v, lanes);
         let r = out.response(m.sys, &m.cfg[0], m.excitation(0), x);

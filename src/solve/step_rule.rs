@@ -25,10 +25,8 @@
 //! replaced, it is sampled at the midpoint of every interval between
 //! support crossings and on rigid track: between crossings only the mode
 //! shapes under the wheels change, smoothly, so the samples stand for their
-//! intervals (on the paper case the bound on a 1 ms grid is within 0.5 % of
-//! its largest sample, and both are 14 % above the largest `|λ|`), and the
-//! rule keeps a wide margin to RK4's stability limit (`θ = 0.5` against
-//! 2.8).
+//! intervals, and the rule keeps a wide margin to RK4's stability limit
+//! (`θ = 0.5` against 2.8).
 
 use std::f64::consts::PI;
 
@@ -186,31 +184,43 @@ mod tests {
     use crate::model::{Bridge, Contact, FourAxleParams, Vehicle};
     use nalgebra::DMatrix;
 
-    /// The largest `|λ|` of the first-order matrix at the probe times, from
-    /// its eigenvalues (the dense decomposition the bound replaces).
-    fn dense_rate(sys: &System, grid: &TimeGrid) -> f64 {
-        let n = sys.n_dofs();
-        let m_inv = sys.inv_mass();
+    /// The largest of `rate(C(t), K(t))` over the probe times, the
+    /// matrices built whole.
+    fn over_probes(
+        sys: &System,
+        grid: &TimeGrid,
+        rate: impl Fn(&DMatrix<f64>, &DMatrix<f64>) -> f64,
+    ) -> f64 {
         let mut cfg = sys.new_configuration();
         probe_times(sys, grid)
             .into_iter()
             .map(|t| {
                 sys.configure(t, t, &mut cfg);
                 let (c, k) = sys.operator_matrices(&cfg);
-                let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
-                for i in 0..n {
-                    a[(i, n + i)] = 1.0;
-                    for j in 0..n {
-                        a[(n + i, j)] = -m_inv[i] * k[(i, j)];
-                        a[(n + i, n + j)] = -m_inv[i] * c[(i, j)];
-                    }
-                }
-                a.complex_eigenvalues()
-                    .iter()
-                    .map(|l| l.norm())
-                    .fold(0.0, f64::max)
+                rate(&c, &k)
             })
             .fold(0.0, f64::max)
+    }
+
+    /// The largest `|λ|` of the first-order matrix at the probe times, from
+    /// its eigenvalues (the dense decomposition the bound replaces).
+    fn dense_rate(sys: &System, grid: &TimeGrid) -> f64 {
+        let n = sys.n_dofs();
+        let m_inv = sys.inv_mass();
+        over_probes(sys, grid, |c, k| {
+            let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
+            for i in 0..n {
+                a[(i, n + i)] = 1.0;
+                for j in 0..n {
+                    a[(n + i, j)] = -m_inv[i] * k[(i, j)];
+                    a[(n + i, n + j)] = -m_inv[i] * c[(i, j)];
+                }
+            }
+            a.complex_eigenvalues()
+                .iter()
+                .map(|l| l.norm())
+                .fold(0.0, f64::max)
+        })
     }
 
     /// [`fastest_rate`] from `C(t)`, `K(t)` built as whole matrices.
@@ -223,15 +233,7 @@ mod tests {
             let cols = (0..n).map(|j| scaled.column(j).sum()).fold(0.0, f64::max);
             (rows * cols).sqrt()
         };
-        let mut cfg = sys.new_configuration();
-        probe_times(sys, grid)
-            .into_iter()
-            .map(|t| {
-                sys.configure(t, t, &mut cfg);
-                let (c, k) = sys.operator_matrices(&cfg);
-                rate_bound(norm(&c), norm(&k))
-            })
-            .fold(0.0, f64::max)
+        over_probes(sys, grid, |c, k| rate_bound(norm(c), norm(k)))
     }
 
     /// The bound is at least the eigenvalues' rate, and not far above it
