@@ -7,7 +7,7 @@
 use std::f64::consts::PI;
 use vbi_study::model::Bridge;
 use vbi_study::model::hslm::HSLM_A;
-use vbi_study::solve::moving_force::respond;
+use vbi_study::solve::moving_force::{Axles, respond};
 
 fn main() {
     let args: Vec<f64> = std::env::args()
@@ -37,7 +37,12 @@ fn main() {
                 let times: Vec<f64> = (0..=(end / 1e-3) as usize)
                     .map(|i| i as f64 * 1e-3)
                     .collect();
-                let r = respond(&bridge, &e, &p, v, &times, &[(0, l / 2.0)]);
+                let axles = Axles {
+                    offsets: &e,
+                    loads: &p,
+                    speed: v,
+                };
+                let r = respond(&bridge, axles, &times, &[(0, l / 2.0)]);
                 let (d, a) = r.peaks()[0];
                 (v, d, a)
             })

@@ -153,3 +153,61 @@ fn a_continuous_beam_study_runs() {
     let mean = column(&c, "mean");
     assert!(mean.iter().all(|x| x.is_finite()));
 }
+
+/// A continuous beam's internal forces through the binary: the moment over
+/// the first inner support hogs (negative) while the coach is on the first
+/// span, the midspan moment sags, units are recorded.
+#[test]
+fn a_continuous_beam_reports_hogging_over_its_supports() {
+    let tmp = tempfile::tempdir().unwrap();
+    let outputs = "  - {name: m_support2, bridge_point: {span: 1, position: 1.0}, quantity: bending_moment}\n  - {name: m_mid1, bridge_point: {span: 1, position: 0.5}, quantity: bending_moment}\n  - {name: r2, support_reaction: 2}\n";
+    let study = format!(
+        "{HEAD}{outputs}bridge:\n  spans: [{SPAN}, {SPAN}, {SPAN}]\n  modes_per_span: 3\n  continuous: true\n"
+    );
+    let c = run(tmp.path(), &study, "hogging").join("base");
+    let t = parquet::read(&c.join("moments.parquet")).unwrap();
+    let (names, mean) = (&t.strings["output"], &t.floats["mean"]);
+    let of = |name: &str| -> Vec<f64> {
+        names
+            .iter()
+            .zip(mean)
+            .filter(|(n, _)| *n == name)
+            .map(|(_, m)| *m)
+            .collect()
+    };
+    let hog = of("m_support2").iter().fold(0.0f64, |m, &x| m.min(x));
+    let sag = of("m_mid1").iter().fold(0.0f64, |m, &x| m.max(x));
+    assert!(hog < -1e5 && sag > 1e6, "{hog} {sag}");
+    assert!(of("r2").iter().any(|&r| r > 1e5));
+    let units = &t.metadata["units"];
+    assert!(
+        units.contains("m_support2") && units.contains("N·m"),
+        "{units}"
+    );
+}
+
+/// Internal forces need curvature and the static system, which a modes
+/// file does not give: a clear error naming the output's key and the file.
+#[test]
+fn internal_forces_on_tabulated_modes_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_modes(&tmp.path().join("modes.csv"), 0.25, 1.0);
+    let study = format!(
+        "{HEAD}  - {{name: m_mid1, bridge_point: {{span: 1, position: 0.5}}, quantity: bending_moment}}\n  - {{name: r1, support_reaction: 1}}\n{}",
+        modes_yaml("modes.csv", 1.0)
+    );
+    let file = tmp.path().join("tab.yaml");
+    std::fs::write(&file, study.replace("NAME", "tab")).unwrap();
+    let o = Command::cargo_bin("vbi-study")
+        .unwrap()
+        .arg("validate")
+        .arg(&file)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for key in ["outputs[4].quantity", "outputs[5].support_reaction"] {
+        assert!(err.contains(key), "{key}: {err}");
+    }
+    assert!(err.contains("`bridge.modes_file` does not give"), "{err}");
+}

@@ -241,3 +241,47 @@ fn a_cosine_profile_gives_the_frf_response_of_its_frequency() {
         assert!(err <= 1e-3 * scale, "output {o}: {err} vs {scale}");
     }
 }
+
+/// Internal forces under moving forces through the binary: one 100 kN axle
+/// creeping over a 30 m span peaks at `PL/4` at midspan and at `P` in the
+/// end reaction (three modes and the static correction), and
+/// `peaks.parquet` names the quantities.
+#[test]
+fn a_creeping_axle_peaks_at_the_static_moment_and_reaction() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = tmp.path().join("creep.yaml");
+    std::fs::write(
+        &study,
+        "name: creep
+bridge:
+  spans: [{length: 30.0, EI: 2.459e11, mass_per_length: 3.14e4, damping_ratio: 0.02}]
+  modes_per_span: 3
+moving_forces: {axles: [{offset: 0.0, load: 100.0e3}]}
+speed: 1.0
+time: {end: 30.0, step: 0.01}
+outputs:
+  - {name: m_mid, bridge_point: {span: 1, position: 0.5}, quantity: bending_moment}
+  - {name: v_q, bridge_point: {span: 1, position: 0.25}, quantity: shear_force}
+  - {name: r1, support_reaction: 1}
+  - {name: mid_disp, bridge_point: {span: 1, position: 0.5}, quantity: displacement}
+",
+    )
+    .unwrap();
+    run(&["run", "--quiet"], &study, tmp.path());
+    let p = read(&tmp.path().join("creep/base/peaks.parquet"));
+    assert_eq!(
+        strings(&p, "quantity"),
+        [
+            "bending_moment",
+            "shear_force",
+            "support_reaction",
+            "displacement"
+        ]
+    );
+    let peak = f64s(&p, "max_abs");
+    let (pl4, load) = (100.0e3 * 30.0 / 4.0, 100.0e3);
+    assert!((peak[0] / pl4 - 1.0).abs() < 2e-3, "{} vs {pl4}", peak[0]);
+    // |V| at a quarter: 3P/4 just after the axle has passed it.
+    assert!((peak[1] / (0.75 * load) - 1.0).abs() < 2e-3, "{}", peak[1]);
+    assert!((peak[2] / load - 1.0).abs() < 2e-3, "{}", peak[2]);
+}

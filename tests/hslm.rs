@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 use vbi_study::model::Bridge;
 use vbi_study::model::hslm::HslmTrain;
-use vbi_study::solve::moving_force::respond;
+use vbi_study::solve::moving_force::{Axles, respond};
 
 fn largest_peak(name: &str, lo: f64, hi: f64) -> (f64, f64, f64) {
     let l = 30.0;
@@ -21,7 +21,12 @@ fn largest_peak(name: &str, lo: f64, hi: f64) -> (f64, f64, f64) {
         let times: Vec<f64> = (0..=(end / 2e-3) as usize)
             .map(|i| i as f64 * 2e-3)
             .collect();
-        let a = respond(&bridge, &e, &p, v, &times, &[(0, l / 2.0)]).peaks()[0].1;
+        let axles = Axles {
+            offsets: &e,
+            loads: &p,
+            speed: v,
+        };
+        let a = respond(&bridge, axles, &times, &[(0, l / 2.0)]).peaks()[0].1;
         if a > best.1 {
             best = (v, a);
         }

@@ -161,3 +161,40 @@ fn a_three_vehicle_train_agrees_with_its_monte_carlo_ensemble() {
         "{text}"
     );
 }
+
+/// The internal forces (bending moments at midspan and quarter span,
+/// shear, an end and an inner support reaction), spectral against Monte
+/// Carlo: the same engines read them through the static correction, so
+/// σ and μ must lie inside the ensemble's intervals like every other output.
+#[test]
+fn internal_forces_agree_with_their_monte_carlo_ensemble() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/mc-forces.yaml");
+    let o = Command::cargo_bin("vbi-study")
+        .unwrap()
+        .args(["run", "--quiet", "--out"])
+        .arg(tmp.path())
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = Command::cargo_bin("vbi-study")
+        .unwrap()
+        .arg("compare")
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    assert!(
+        text.contains(
+            "every compared value inside its interval at 99 % for all comparisons together"
+        ),
+        "{text}"
+    );
+    // 5 outputs × 8 times × (σ, μ).
+    assert!(text.contains("of 80 comparisons outside"), "{text}");
+    for name in ["m_mid1", "m_q2", "v_q1", "r1", "r2"] {
+        assert!(text.contains(name), "{name}: {text}");
+    }
+}

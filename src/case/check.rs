@@ -238,6 +238,7 @@ mod tests {
                 position: 1.5,
             }),
             contact_force: Some(5),
+            support_reaction: None,
             quantity: None,
         });
         let report = check(&doc);

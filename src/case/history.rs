@@ -5,22 +5,43 @@
 
 use std::sync::Arc;
 
-use super::outputs::{NamedOutput, outputs};
+use super::outputs::{NamedOutput, internal_force, outputs};
 use super::system::{bridge, system};
-use crate::model::{self, System, hslm::HslmTrain};
+use crate::model::{self, InternalForce, System, hslm::HslmTrain};
 use crate::solve::{Schedule, TimeGrid, step_rule};
 use crate::study::{self, StudyDoc};
 use crate::track::measured::MeasuredProfile;
 
-/// A bridge point observed under moving forces.
+/// An output of a moving-force case.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForcePoint {
     pub name: String,
-    /// 0-based span.
-    pub span: usize,
-    /// Absolute position along the track, m.
-    pub x: f64,
-    pub acceleration: bool,
+    pub what: ForceOutput,
+}
+
+/// What a moving-force output observes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ForceOutput {
+    /// The deflection (or its acceleration) at absolute `x` (m) on 0-based `span`.
+    Deflection {
+        span: usize,
+        x: f64,
+        acceleration: bool,
+    },
+    /// A bending moment, shear or support reaction.
+    Internal(InternalForce),
+}
+
+impl ForcePoint {
+    pub fn unit(&self) -> &'static str {
+        match &self.what {
+            ForceOutput::Deflection {
+                acceleration: true, ..
+            } => "m/s^2",
+            ForceOutput::Deflection { .. } => "m",
+            ForceOutput::Internal(f) => f.kind.unit(),
+        }
+    }
 }
 
 /// Constant forces crossing simply supported spans.
@@ -67,7 +88,7 @@ impl HistoryCase {
             HistoryCase::MovingForces(m) => m
                 .outputs
                 .iter()
-                .map(|o| (o.name.clone(), if o.acceleration { "m/s^2" } else { "m" }))
+                .map(|o| (o.name.clone(), o.unit()))
                 .collect(),
             HistoryCase::Profile(p) => p.outputs.iter().map(|o| (o.name.clone(), o.unit)).collect(),
         }
@@ -114,16 +135,27 @@ pub fn resolve_history(doc: &StudyDoc) -> HistoryCase {
             .outputs
             .iter()
             .map(|o| {
-                let p = o
-                    .bridge_point
-                    .as_ref()
-                    .expect("moving-force outputs are validated as bridge points");
-                let s = &bridge.spans[p.span as usize - 1];
+                let target = o
+                    .target()
+                    .expect("moving-force outputs are validated by study::load");
+                let what = match internal_force(&bridge, 0, &target) {
+                    Some(f) => ForceOutput::Internal(f),
+                    None => {
+                        let p = o
+                            .bridge_point
+                            .as_ref()
+                            .expect("moving-force outputs are validated as bridge points");
+                        let s = &bridge.spans[p.span as usize - 1];
+                        ForceOutput::Deflection {
+                            span: p.span as usize - 1,
+                            x: s.start + p.position * s.length,
+                            acceleration: o.quantity == Some(study::Quantity::Acceleration),
+                        }
+                    }
+                };
                 ForcePoint {
                     name: o.name.clone(),
-                    span: p.span as usize - 1,
-                    x: s.start + p.position * s.length,
-                    acceleration: o.quantity == Some(study::Quantity::Acceleration),
+                    what,
                 }
             })
             .collect();

@@ -130,6 +130,12 @@ impl Activity {
                     read(sys.vehicle.wheelsets[*wheel].dof, false);
                     forces.push(*wheel);
                 }
+                // The load of any wheel on the bridge: a car that has left it
+                // (frozen) weighs nothing, so no car is kept for it.
+                Observable::Internal(f) => {
+                    f.dofs().for_each(|d| read(d, false));
+                    forces.extend(0..sys.n_wheels());
+                }
             }
         }
         accelerations.sort_unstable();

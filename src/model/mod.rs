@@ -20,6 +20,7 @@ pub mod bridge;
 pub mod dense;
 pub(crate) mod elements;
 pub mod hslm;
+pub mod internal_force;
 pub mod library;
 pub mod observable;
 pub mod operator;
@@ -33,6 +34,7 @@ pub mod vehicle;
 
 pub use activity::Activity;
 pub use bridge::{Bridge, Mode, Span};
+pub use internal_force::{ForceKind, InternalForce};
 pub use observable::{Observable, Quantity, Response};
 pub use operator::{Configuration, Excitation};
 pub use system::{Contact, System};

@@ -1,11 +1,14 @@
 //! What a study can ask for: a DOF, a bridge point or a contact force, as
-//! displacement, velocity or acceleration (README, "Physics in brief").
+//! displacement, velocity or acceleration, or an internal force of the
+//! bridge (docs/physics.md).
 
+use super::internal_force::InternalForce;
+use super::operator::Configuration;
 use super::system::System;
 
 /// Every lane's response at one output time, rows of `lanes` lanes: the
 /// state `u`, `v`, its accelerations `a` and the dynamic contact forces
-/// (`forces[i * lanes + l]`).
+/// (`forces[i * lanes + l]`), in the wheels' configuration `cfg`.
 #[derive(Debug, Clone, Copy)]
 pub struct Response<'a> {
     pub u: &'a [f64],
@@ -13,6 +16,7 @@ pub struct Response<'a> {
     pub a: &'a [f64],
     pub forces: &'a [f64],
     pub lanes: usize,
+    pub cfg: &'a Configuration,
 }
 
 /// Which time derivative of a displacement-like output.
@@ -48,6 +52,8 @@ pub enum Observable {
     },
     /// Wheel–rail contact force of a wheelset (compression positive).
     ContactForce { wheel: usize },
+    /// Bending moment, shear or support reaction of the bridge.
+    Internal(Box<InternalForce>),
 }
 
 impl Observable {
@@ -72,6 +78,7 @@ impl Observable {
                 quantity.unit()
             }
             Observable::ContactForce { .. } => "N",
+            Observable::Internal(f) => f.kind.unit(),
         }
     }
 
@@ -84,6 +91,7 @@ impl Observable {
             a,
             forces,
             lanes,
+            cfg,
         } = r;
         let pick = |q: Quantity| match q {
             Quantity::Displacement => u,
@@ -119,6 +127,23 @@ impl Observable {
                     .zip(&forces[wheel * lanes..(wheel + 1) * lanes])
                 {
                     *o = f + p;
+                }
+            }
+            Observable::Internal(f) => {
+                f.modal_part(u, lanes, out);
+                for (i, w) in cfg.wheels.iter().enumerate() {
+                    let weight = f.wheel_weight(w);
+                    if weight == 0.0 {
+                        continue;
+                    }
+                    let p = if static_loads {
+                        sys.static_loads[i]
+                    } else {
+                        0.0
+                    };
+                    for (o, &q) in out.iter_mut().zip(&forces[i * lanes..(i + 1) * lanes]) {
+                        *o = weight.mul_add(q + p, *o);
+                    }
                 }
             }
         }

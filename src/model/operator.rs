@@ -66,6 +66,9 @@ pub struct WheelContact {
     pub g: Vec<f64>,
     /// `φ'_n(x_i)` of the touched modes (1/m).
     pub gp: Vec<f64>,
+    /// The span the wheel is on (`None` on rigid track) and `x_i` (m).
+    pub span: Option<usize>,
+    pub x: f64,
 }
 
 /// Which rows [`System::accelerations_rows`] forms.
@@ -153,6 +156,8 @@ impl System {
                     len: 0,
                     g: vec![0.0; n],
                     gp: vec![0.0; n],
+                    span: None,
+                    x: 0.0,
                 })
                 .collect(),
             loads: Vec::with_capacity(self.n_wheels() * n),
@@ -173,12 +178,13 @@ impl System {
     /// (README, "Physics in brief").
     pub fn configure(&self, t: f64, side: f64, cfg: &mut Configuration) {
         for (i, w) in cfg.wheels.iter_mut().enumerate() {
-            match self.bridge.span_at(self.wheel_position(i, side)) {
+            w.span = self.bridge.span_at(self.wheel_position(i, side));
+            w.x = self.wheel_position(i, t);
+            match w.span {
                 Some(span) => {
                     (w.first_mode, w.len) = self.bridge.touched(span);
-                    let x = self.wheel_position(i, t);
                     let (g, gp) = (&mut w.g[..w.len], &mut w.gp[..w.len]);
-                    self.bridge.shapes_on(span, x, g, gp);
+                    self.bridge.shapes_on(span, w.x, g, gp);
                 }
                 None => w.len = 0,
             }

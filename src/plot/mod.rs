@@ -372,7 +372,7 @@ pub fn case_figures(d: &CaseData, opts: &Options) -> Vec<(String, Figure)> {
         let nt = et.len() / nf;
         let times: Vec<f64> = (0..nt).map(|i| et[i * nf]).collect();
         let freqs: Vec<f64> = ef[..nf].to_vec();
-        let su = if unit.contains('/') || unit.contains('²') {
+        let su = if unit.contains('/') || unit.contains('²') || unit.contains('·') {
             format!("({unit})²/Hz")
         } else {
             format!("{unit}²/Hz")

@@ -6,10 +6,11 @@ use super::files::{StudyFolder, case_metadata, key_columns};
 use super::outcome::CaseOutcome;
 use super::results::{self, HistoryResult, Stored};
 use crate::case::HistoryCase;
+use crate::case::history::ForceOutput;
 use crate::error::{Error, Result};
 use crate::plan::CasePlan;
 use crate::solve::monte_carlo::simulate_profiles;
-use crate::solve::moving_force::respond;
+use crate::solve::moving_force::{Axles, internal_force, respond};
 use crate::store::manifest::{FileInfo, SolverInfo};
 use crate::store::parquet::{Column, Table};
 use crate::study::OutputTarget;
@@ -19,17 +20,33 @@ pub fn solve(h: &HistoryCase) -> Vec<f64> {
     match h {
         HistoryCase::MovingForces(m) => {
             let times = m.grid.times();
-            let points: Vec<(usize, f64)> = m.outputs.iter().map(|o| (o.span, o.x)).collect();
-            let r = respond(&m.bridge, &m.offsets, &m.loads, m.speed, &times, &points);
+            let axles = Axles {
+                offsets: &m.offsets,
+                loads: &m.loads,
+                speed: m.speed,
+            };
+            let points: Vec<(usize, f64)> = m
+                .outputs
+                .iter()
+                .filter_map(|o| match o.what {
+                    ForceOutput::Deflection { span, x, .. } => Some((span, x)),
+                    ForceOutput::Internal(_) => None,
+                })
+                .collect();
+            let r = respond(&m.bridge, axles, &times, &points);
+            let mut point = 0;
             m.outputs
                 .iter()
-                .enumerate()
-                .flat_map(|(p, o)| {
-                    if o.acceleration {
-                        r.acc[p].clone()
-                    } else {
-                        r.disp[p].clone()
+                .flat_map(|o| match &o.what {
+                    ForceOutput::Deflection { acceleration, .. } => {
+                        point += 1;
+                        if *acceleration {
+                            r.acc[point - 1].clone()
+                        } else {
+                            r.disp[point - 1].clone()
+                        }
                     }
+                    ForceOutput::Internal(f) => internal_force(&m.bridge, f, axles, &times),
                 })
                 .collect()
         }
@@ -71,12 +88,9 @@ pub fn history(h: &HistoryCase, case_id: &str) -> Result<HistoryResult> {
 fn quantity_name(cp: &CasePlan, o: usize) -> &'static str {
     match cp.case.doc.outputs[o].target() {
         Ok(OutputTarget::ContactForce { .. }) => "contact_force",
+        Ok(OutputTarget::SupportReaction { .. }) => "support_reaction",
         Ok(OutputTarget::Dof { quantity, .. } | OutputTarget::BridgePoint { quantity, .. }) => {
-            match quantity {
-                crate::study::Quantity::Displacement => "displacement",
-                crate::study::Quantity::Velocity => "velocity",
-                crate::study::Quantity::Acceleration => "acceleration",
-            }
+            quantity.name()
         }
         Err(_) => unreachable!("outputs are validated by case::load"),
     }
@@ -136,11 +150,19 @@ pub fn reduce(
         quantity.push(quantity_name(cp, o));
     }
     let mut cols = key_columns(cp, 1);
-    let names: Vec<String> = ["displacement", "velocity", "acceleration", "contact_force"]
-        .into_iter()
-        .filter(|q| quantity.contains(q))
-        .map(String::from)
-        .collect();
+    let names: Vec<String> = [
+        "displacement",
+        "velocity",
+        "acceleration",
+        "contact_force",
+        "bending_moment",
+        "shear_force",
+        "support_reaction",
+    ]
+    .into_iter()
+    .filter(|q| quantity.contains(q))
+    .map(String::from)
+    .collect();
     cols.push((
         "quantity".into(),
         Column::Dictionary {

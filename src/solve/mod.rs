@@ -21,6 +21,8 @@ pub mod chunk;
 pub mod frf;
 pub(crate) mod input;
 #[cfg(test)]
+mod internal_forces;
+#[cfg(test)]
 mod long_train;
 pub mod lti;
 pub mod mean;

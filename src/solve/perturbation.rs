@@ -301,6 +301,7 @@ impl<'a> SeriesOutputs<'a> {
                 a: &a[blk],
                 forces: &forces[k * nf..(k + 1) * nf],
                 lanes,
+                cfg: &self.cfg,
             };
             obs.evaluate(sys, r, false, row);
         }

@@ -18,7 +18,7 @@ impl OutputState {
     pub fn response<'a>(
         &'a mut self,
         sys: &System,
-        cfg: &Configuration,
+        cfg: &'a Configuration,
         exc: Excitation<'_>,
         x: StateRows<'a>,
     ) -> Response<'a> {
@@ -32,6 +32,7 @@ impl OutputState {
             a,
             forces,
             lanes,
+            cfg,
         }
     }
 }

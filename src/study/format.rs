@@ -560,9 +560,9 @@ pub enum Method {
     Perturbation,
 }
 
-/// One reported response. Exactly one of `dof`, `bridge_point`, `contact_force`
-/// must be given; `quantity` is required for `dof` and `bridge_point` and not
-/// allowed for `contact_force`.
+/// One reported response. Exactly one of `dof`, `bridge_point`, `contact_force`,
+/// `support_reaction` must be given; `quantity` is required for `dof` and
+/// `bridge_point` and not allowed for the two forces.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[schemars(transform = output_one_target)]
@@ -587,7 +587,15 @@ pub struct Output {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(range(min = 1))]
     pub contact_force: Option<u32>,
-    /// Displacement (m), velocity (m/s) or acceleration (m/s²); rad for pitch DOFs.
+    /// Reaction of this support on the bridge (1-based from x = 0, 1 … spans + 1), N,
+    /// upward positive, from the train only (the bridge's self-weight is not included); at a
+    /// support shared by two simply supported spans, the sum of both spans' end reactions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 1))]
+    pub support_reaction: Option<u32>,
+    /// Displacement (m), velocity (m/s) or acceleration (m/s²); rad for pitch DOFs. On a
+    /// `bridge_point` also `bending_moment` (N·m, sagging positive) or `shear_force`
+    /// (N, V = dM/dx).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<Quantity>,
 }
@@ -598,7 +606,8 @@ fn output_one_target(schema: &mut Schema) {
         "oneOf": [
             {"required": ["dof", "quantity"]},
             {"required": ["bridge_point", "quantity"]},
-            {"required": ["contact_force"], "not": {"required": ["quantity"]}}
+            {"required": ["contact_force"], "not": {"required": ["quantity"]}},
+            {"required": ["support_reaction"], "not": {"required": ["quantity"]}}
         ]
     });
     if let (Some(obj), Some(extra)) = (schema.as_object_mut(), rule.as_object()) {
@@ -621,6 +630,8 @@ pub enum OutputTarget {
     },
     /// Contact force of a wheelset (1-based).
     ContactForce { wheelset: u32 },
+    /// Reaction of a support (1-based from x = 0).
+    SupportReaction { support: u32 },
 }
 
 impl Output {
@@ -632,34 +643,53 @@ impl Output {
             self.dof.is_some().then_some("dof"),
             self.bridge_point.is_some().then_some("bridge_point"),
             self.contact_force.is_some().then_some("contact_force"),
+            self.support_reaction
+                .is_some()
+                .then_some("support_reaction"),
         ]
         .into_iter()
         .flatten()
         .collect();
         let name = &self.name;
+        const TARGETS: &str = "dof, bridge_point, contact_force, support_reaction";
+        if given.len() > 1 {
+            return Err(format!(
+                "output `{name}` has {} targets ({}); give exactly one of {TARGETS}",
+                given.len(),
+                given.join(", ")
+            ));
+        }
+        let force = |what: &str| {
+            format!(
+                "output `{name}`: `quantity` is not allowed on a {what} output (it is always a \
+                 force in N); remove it"
+            )
+        };
+        let needs = |which: &str| format!("output `{name}` needs a `quantity`: one of {which}");
         match (
             self.dof.clone(),
             &self.bridge_point,
             self.contact_force,
+            self.support_reaction,
             self.quantity,
         ) {
-            _ if given.len() > 1 => Err(format!(
-                "output `{name}` has {} targets ({}); give exactly one of dof, bridge_point, contact_force",
-                given.len(),
-                given.join(", ")
+            (None, None, None, None, _) => Err(format!(
+                "output `{name}` has no target; give exactly one of {TARGETS}"
             )),
-            (None, None, None, _) => Err(format!(
-                "output `{name}` has no target; give exactly one of dof, bridge_point, contact_force"
+            (_, _, Some(_), _, Some(_)) => Err(force("contact_force")),
+            (_, _, Some(wheelset), _, None) => Ok(OutputTarget::ContactForce { wheelset }),
+            (_, _, _, Some(_), Some(_)) => Err(force("support_reaction")),
+            (_, _, _, Some(support), None) => Ok(OutputTarget::SupportReaction { support }),
+            (Some(_), _, _, _, None) => Err(needs(Quantity::KINEMATIC)),
+            (_, Some(_), _, _, None) => Err(needs(Quantity::ON_BRIDGE)),
+            (Some(_), _, _, _, Some(q)) if !q.is_kinematic() => Err(format!(
+                "output `{name}`: `quantity: {}` is a force in the bridge and needs a \
+                 `bridge_point` target (a section of a span); a `dof` takes one of {}",
+                q.name(),
+                Quantity::KINEMATIC
             )),
-            (_, _, Some(_), Some(_)) => Err(format!(
-                "output `{name}`: `quantity` is not allowed on a contact_force output (it is always a force in N); remove it"
-            )),
-            (_, _, Some(wheelset), None) => Ok(OutputTarget::ContactForce { wheelset }),
-            (_, _, _, None) => Err(format!(
-                "output `{name}` needs a `quantity`: one of displacement, velocity, acceleration"
-            )),
-            (Some(dof), _, _, Some(quantity)) => Ok(OutputTarget::Dof { dof, quantity }),
-            (_, Some(p), _, Some(quantity)) => Ok(OutputTarget::BridgePoint {
+            (Some(dof), _, _, _, Some(quantity)) => Ok(OutputTarget::Dof { dof, quantity }),
+            (_, Some(p), _, _, Some(quantity)) => Ok(OutputTarget::BridgePoint {
                 span: p.span,
                 position: p.position,
                 quantity,
@@ -682,7 +712,7 @@ pub struct BridgePoint {
 
 /// Which time derivative of the response to report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum Quantity {
     /// Displacement, m (or rad).
     Displacement,
@@ -690,6 +720,37 @@ pub enum Quantity {
     Velocity,
     /// Acceleration, m/s² (or rad/s²).
     Acceleration,
+    /// Bending moment at a `bridge_point`, N·m, sagging positive.
+    BendingMoment,
+    /// Shear force at a `bridge_point`, N, `V = dM/dx`.
+    ShearForce,
+}
+
+impl Quantity {
+    /// The quantities of a `dof`.
+    pub const KINEMATIC: &'static str = "displacement, velocity, acceleration";
+    /// The quantities of a `bridge_point`.
+    pub const ON_BRIDGE: &'static str =
+        "displacement, velocity, acceleration, bending_moment, shear_force";
+
+    /// A time derivative of a displacement (not a force in the bridge).
+    pub fn is_kinematic(self) -> bool {
+        matches!(
+            self,
+            Quantity::Displacement | Quantity::Velocity | Quantity::Acceleration
+        )
+    }
+
+    /// The name in a study file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::Displacement => "displacement",
+            Quantity::Velocity => "velocity",
+            Quantity::Acceleration => "acceleration",
+            Quantity::BendingMoment => "bending_moment",
+            Quantity::ShearForce => "shear_force",
+        }
+    }
 }
 
 /// Evolutionary-PSD output settings.

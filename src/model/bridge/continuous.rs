@@ -54,6 +54,19 @@ fn basis(beta: f64, l: f64, xi: f64) -> [[f64; 4]; 3] {
     ]
 }
 
+/// Basis second and third derivatives at `ξ` (the bending moment's and the
+/// shear's shapes, up to `−EI`).
+fn bending_basis(beta: f64, l: f64, xi: f64) -> [[f64; 4]; 2] {
+    let (s, c) = (beta * xi).sin_cos();
+    let e0 = (-beta * xi).exp();
+    let e1 = (-beta * (l - xi)).exp();
+    let (b2, b3) = (beta * beta, beta * beta * beta);
+    [
+        [-b2 * s, -b2 * c, b2 * e0, b2 * e1],
+        [-b3 * c, b3 * s, -b3 * e0, b3 * e1],
+    ]
+}
+
 fn betas(spans: &[Span], omega: f64) -> Vec<f64> {
     spans
         .iter()
@@ -167,6 +180,18 @@ impl ContinuousBeam {
             let c = &m.coef[span];
             g[k] = (0..4).map(|i| c[i] * b[0][i]).sum();
             gp[k] = (0..4).map(|i| c[i] * b[1][i]).sum();
+        }
+    }
+
+    /// `φ″_n(x)`, `φ‴_n(x)` of every mode, using span `span`'s expression.
+    pub fn bending(&self, span: usize, x: f64, d2: &mut [f64], d3: &mut [f64]) {
+        let sp = &self.spans[span];
+        let xi = x - sp.start;
+        for (k, m) in self.modes.iter().enumerate() {
+            let b = bending_basis(m.beta[span], sp.length, xi);
+            let c = &m.coef[span];
+            d2[k] = (0..4).map(|i| c[i] * b[0][i]).sum();
+            d3[k] = (0..4).map(|i| c[i] * b[1][i]).sum();
         }
     }
 

@@ -8,11 +8,13 @@
 //! finite-element model ([`tabulated`]).
 
 pub mod continuous;
+pub mod influence;
 mod span;
 pub mod tabulated;
 
 use std::f64::consts::PI;
 
+pub use influence::{BeamSpan, InfluenceLine, Target};
 pub use span::{Mode, Span};
 pub use tabulated::TabulatedShapes;
 
@@ -135,6 +137,48 @@ impl Bridge {
             Shapes::Continuous(beam) => beam.shapes(span, x, g, gp),
             Shapes::Tabulated(t) => t.shapes(span, x, g, gp),
         }
+    }
+
+    /// `φ″_n(x)`, `φ‴_n(x)` (1/m², 1/m³) of the modes touched on span
+    /// `span` (as [`Bridge::shapes_on`]), or `false` for tabulated shapes,
+    /// which give no curvature.
+    pub fn bending_on(&self, span: usize, x: f64, d2: &mut [f64], d3: &mut [f64]) -> bool {
+        match &self.shapes {
+            Shapes::PerSpan { .. } => {
+                let s = &self.spans[span];
+                for (n, (c, t)) in d2.iter_mut().zip(d3.iter_mut()).enumerate() {
+                    let k = (n + 1) as f64 * PI / s.length;
+                    let (sn, cs) = (k * (x - s.start)).sin_cos();
+                    *c = -k * k * sn;
+                    *t = -k * k * k * cs;
+                }
+                true
+            }
+            Shapes::Continuous(beam) => {
+                beam.bending(span, x, d2, d3);
+                true
+            }
+            Shapes::Tabulated(_) => false,
+        }
+    }
+
+    /// The static influence line of `target` on this bridge's beam, or
+    /// `None` for tabulated shapes (their stiffness is not known).
+    pub fn influence_line(&self, target: Target) -> Option<InfluenceLine> {
+        let continuous = match &self.shapes {
+            Shapes::PerSpan { .. } => false,
+            Shapes::Continuous(_) => true,
+            Shapes::Tabulated(_) => return None,
+        };
+        let spans: Vec<BeamSpan> = self
+            .spans
+            .iter()
+            .map(|s| BeamSpan {
+                length: s.length,
+                bending_stiffness: s.bending_stiffness,
+            })
+            .collect();
+        Some(InfluenceLine::new(&spans, continuous, target))
     }
 
     /// The shortest half wave of any mode (m), to size quadrature pieces.

@@ -210,7 +210,7 @@ impl StepMaps {
 mod tests {
     use super::*;
     use crate::model::testing::paper_system;
-    use crate::model::{Observable, Quantity, System};
+    use crate::model::{ForceKind, InternalForce, Observable, Quantity, System};
     use crate::solve::frf::{exact_maps, solve_exact, solve_exact_with};
     use crate::solve::input::{HarmonicInput, initial_state};
     use crate::solve::method::Method;
@@ -225,6 +225,19 @@ mod tests {
             Observable::bridge_point(sys, 0, 0.5, Quantity::Displacement),
             Observable::bridge_point(sys, 1, 0.5, Quantity::Acceleration),
             Observable::ContactForce { wheel: 3 },
+            Observable::Internal(Box::new(
+                InternalForce::section(
+                    &sys.bridge,
+                    sys.mode_dof(0),
+                    0,
+                    0.5,
+                    ForceKind::BendingMoment,
+                )
+                .unwrap(),
+            )),
+            Observable::Internal(Box::new(
+                InternalForce::reaction(&sys.bridge, sys.mode_dof(0), 1).unwrap(),
+            )),
         ]
     }
 

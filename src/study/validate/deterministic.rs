@@ -62,12 +62,13 @@ impl Checker {
         }
         for (i, o) in doc.outputs.iter().enumerate() {
             let at = path("outputs").index(i);
-            if o.bridge_point.is_none() {
+            if o.bridge_point.is_none() && o.support_reaction.is_none() {
                 self.fail(
                     at,
                     format!(
                         "output `{}`: a `moving_forces` study has no vehicle, so only \
-                         `bridge_point` outputs (displacement or acceleration) exist",
+                         `bridge_point` outputs (displacement, acceleration, bending_moment, \
+                         shear_force) and `support_reaction` exist",
                         o.name
                     ),
                 );

@@ -1,6 +1,7 @@
 //! The outputs: unique names, exactly one target each, bridge points on a
-//! span. Which DOFs and wheelsets exist depends on the built vehicle and is
-//! checked in `case::check`.
+//! span, reactions of a support, internal forces of a bridge whose
+//! stiffness is known. Which DOFs and wheelsets exist depends on the built
+//! vehicle and is checked in `case::check`.
 
 use super::super::format::StudyDoc;
 use super::super::keypath::{KeyPath, path};
@@ -40,6 +41,39 @@ impl Checker {
                         ),
                     );
                 }
+            }
+            if let Some(k) = out.support_reaction
+                && !(1..=spans + 1).contains(&(k as usize))
+            {
+                self.fail(
+                    at.key("support_reaction"),
+                    format!(
+                        "output `{}`: support {k} does not exist; supports are numbered 1 \
+                         (at x = 0) to {} (the bridge's end)",
+                        out.name,
+                        spans + 1
+                    ),
+                );
+            }
+            let force =
+                out.support_reaction.is_some() || out.quantity.is_some_and(|q| !q.is_kinematic());
+            if force && doc.bridge.modes_file.is_some() {
+                let key = if out.support_reaction.is_some() {
+                    "support_reaction"
+                } else {
+                    "quantity"
+                };
+                self.fail(
+                    at.key(key),
+                    format!(
+                        "output `{}`: internal forces need the bridge's bending stiffness and \
+                         its supports' static system, which `bridge.modes_file` does not give \
+                         (its shapes have no curvature); use analytic spans (simply supported, \
+                         or `continuous: true`) or report displacement, velocity or \
+                         acceleration",
+                        out.name
+                    ),
+                );
             }
         }
     }
