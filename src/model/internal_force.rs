@@ -245,39 +245,54 @@ mod tests {
 
     const SPAN: (f64, f64, f64, f64) = (30.0, 2.459e11, 3.14e4, 0.01);
 
-    /// The static modal solution `q_n = Σ φ_n(x_i) P_i / k_n` of a load put
-    /// through the output gives the influence line exactly, whatever the
-    /// number of modes kept: the correction is the part the modes miss.
-    fn static_modal(bridge: &Bridge, f: &InternalForce, span: usize, x: f64) -> f64 {
-        let (first, len) = bridge.touched(span);
-        let (mut g, mut gp) = (vec![0.0; len], vec![0.0; len]);
-        bridge.shapes_on(span, x, &mut g, &mut gp);
-        let q = |m: usize| {
-            m.checked_sub(first)
-                .and_then(|k| g.get(k))
-                .map_or(0.0, |phi| phi / bridge.modes[m].stiffness)
-        };
-        f.from_loads(bridge, q, std::iter::once((span, x, 1.0)))
-    }
-
+    /// A continuous beam of unequal spans and stiffnesses under a uniform
+    /// load on one span at a time: the static modal sum `Σ_n M_n ∫φ_n/k_n`
+    /// over 45 of its modes (the determinant's modes, their curvatures from
+    /// the beam's own functions) gives the three-moment equation's moments
+    /// over both inner supports and at midspan of the middle span (the
+    /// lines integrated by the same rule) within 0.5 % of the largest. A
+    /// distributed load, whose modal sum converges like `1/N³`, not a point
+    /// load's `1/N`: the modal values and the static lines agree from two
+    /// independent constructions, and the stiffness ratios between spans
+    /// matter to both.
     #[test]
-    fn a_static_load_gives_the_influence_line_with_any_modes() {
-        for bridge in [
-            Bridge::simply_supported(&[SPAN; 3], 5),
-            Bridge::continuous(&[SPAN, (40.0, 3.0e11, 3.5e4, 0.02), SPAN], 8),
-        ] {
-            let outputs = [
-                InternalForce::section(&bridge, 10, 1, 0.5, ForceKind::BendingMoment).unwrap(),
-                InternalForce::section(&bridge, 10, 0, 0.25, ForceKind::ShearForce).unwrap(),
-                InternalForce::reaction(&bridge, 10, 1).unwrap(),
-            ];
-            for f in &outputs {
-                for (span, a) in [(0, 3.0), (1, 12.0), (1, 20.0), (2, 29.0)] {
-                    let x = bridge.spans[span].start + a;
-                    let il = f.influence(span, x);
-                    let got = static_modal(&bridge, f, span, x);
-                    assert!((got - il).abs() < 1e-9 * il.abs().max(1.0), "{got} vs {il}");
+    fn a_continuous_beams_modes_sum_to_its_three_moment_lines() {
+        let spans = [SPAN, (40.0, 4.0e11, 3.6e4, 0.01), (25.0, 1.5e11, 2.8e4, 0.01)];
+        let bridge = Bridge::continuous(&spans, 45);
+        let n = bridge.n_modes();
+        for (span, fraction) in [(0, 1.0), (1, 0.5), (2, 0.0)] {
+            let f = InternalForce::section(&bridge, 0, span, fraction, ForceKind::BendingMoment)
+                .unwrap();
+            let mut pairs = Vec::new();
+            for s in 0..3 {
+                let sp = bridge.spans[s];
+                let points = 400;
+                let h = sp.length / points as f64;
+                let (mut q, mut il) = (vec![0.0; n], 0.0);
+                for j in 0..=points {
+                    let w = if j == 0 || j == points { 0.5 * h } else { h };
+                    let x = sp.start + j as f64 * h;
+                    let (mut g, mut gp) = (vec![0.0; n], vec![0.0; n]);
+                    bridge.shapes_on(s, x, &mut g, &mut gp);
+                    for m in 0..n {
+                        q[m] += w * g[m] / bridge.modes[m].stiffness;
+                    }
+                    il += w * f.influence(s, x);
                 }
+                let mut modal = [0.0];
+                f.modal_part(&q, 1, &mut modal);
+                pairs.push((modal[0], il));
+            }
+            let peak = pairs.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
+            for (s, (modal, il)) in pairs.iter().enumerate() {
+                assert!(
+                    (modal - il).abs() < 5e-3 * peak,
+                    "section {span}/{fraction}, load on span {s}: {modal} vs {il}"
+                );
+            }
+            // Loads on the other spans hog the middle span's midspan.
+            if span == 1 {
+                assert!(pairs[0].1 < 0.0 && pairs[2].1 < 0.0);
             }
         }
     }

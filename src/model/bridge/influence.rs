@@ -92,6 +92,9 @@ impl InfluenceLine {
     /// The target's value under a unit downward load at `a` (m) into span
     /// `span`.
     pub fn at(&self, span: usize, a: f64) -> f64 {
+        // A wheel counted on a span within rounding of its ends stands on
+        // the span: outside it, the closed forms would drop its load.
+        let a = a.clamp(0.0, self.spans[span].length);
         let support_moment = |k: usize| self.support_moment(k, span, a);
         // Shear just inside span `s` at `xi` (0 for a span off the bridge).
         let shear = |s: usize, xi: f64| {
@@ -259,9 +262,12 @@ mod tests {
         close(at[1], 2.0 / 3.0, 1e-15);
         close(at[2], 1.0 / 3.0, 1e-15);
         close(at[3], 0.0, 1e-15);
-        // On a shared support the whole load, from either side.
+        // On a shared support the whole load, from either side, also for a
+        // wheel counted on a span within rounding of its end.
         close(r[1].at(0, 30.0), 1.0, 1e-15);
         close(r[1].at(1, 0.0), 1.0, 1e-15);
+        close(r[1].at(1, -1e-12), 1.0, 1e-15);
+        close(r[1].at(0, 30.0 + 1e-12), 1.0, 1e-15);
     }
 
     /// Two equal spans, the load at the middle of the first: the classical
