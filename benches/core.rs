@@ -14,7 +14,7 @@ use std::path::Path;
 
 use vbi_study::analysis::spectral_sd;
 use vbi_study::case::{ResolvedCase, resolve};
-use vbi_study::solve::monte_carlo::simulate;
+use vbi_study::solve::monte_carlo::{SampleSet, simulate};
 use vbi_study::solve::{Method, solve_chunk, solve_mean};
 use vbi_study::stats::{epsd, variance_share};
 use vbi_study::study::StudyDoc;
@@ -279,10 +279,13 @@ fn monte_carlo_1000(b: Bencher) {
                     &r.system,
                     &r.schedule,
                     &obs,
-                    &mc.components,
-                    1,
-                    s..(s + 64).min(1000),
+                    SampleSet {
+                        components: &mc.components,
+                        seed: 1,
+                        range: s..(s + 64).min(1000),
+                    },
                     3.0,
+                    &[],
                 )
                 .values[0]
             })

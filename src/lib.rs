@@ -11,6 +11,7 @@ pub mod analysis;
 pub mod case;
 pub mod checks;
 pub mod cli;
+pub mod comfort;
 pub mod compare;
 pub mod error;
 pub mod lanes;

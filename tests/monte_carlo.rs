@@ -163,11 +163,14 @@ fn a_three_vehicle_train_agrees_with_its_monte_carlo_ensemble() {
 }
 
 /// The internal forces (bending moments at midspan and quarter span,
-/// shear, an end and an inner support reaction), spectral against Monte
-/// Carlo: the same engines read them through the static correction, so
-/// σ and μ must lie inside the ensemble's intervals like every other output.
+/// shear, an end and an inner support reaction) and the `W_b`-weighted
+/// car-body acceleration, spectral against Monte Carlo: the engines read
+/// the forces through the static correction, the spectral side weights
+/// each frequency's amplitude by `W(f)` while the samples pass through the
+/// digital filter from the start of their run-in, so σ and μ must lie
+/// inside the ensemble's intervals like every other output.
 #[test]
-fn internal_forces_agree_with_their_monte_carlo_ensemble() {
+fn internal_forces_and_weighted_accelerations_agree_with_monte_carlo() {
     let tmp = tempfile::tempdir().unwrap();
     let study = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/mc-forces.yaml");
     let o = Command::cargo_bin("vbi-study")
@@ -192,9 +195,9 @@ fn internal_forces_agree_with_their_monte_carlo_ensemble() {
         ),
         "{text}"
     );
-    // 5 outputs × 8 times × (σ, μ).
-    assert!(text.contains("of 80 comparisons outside"), "{text}");
-    for name in ["m_mid1", "m_q2", "v_q1", "r1", "r2"] {
+    // 6 outputs × 8 times × (σ, μ).
+    assert!(text.contains("of 96 comparisons outside"), "{text}");
+    for name in ["m_mid1", "m_q2", "v_q1", "r1", "r2", "body_wb"] {
         assert!(text.contains(name), "{name}: {text}");
     }
 }

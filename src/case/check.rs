@@ -240,6 +240,7 @@ mod tests {
             contact_force: Some(5),
             support_reaction: None,
             quantity: None,
+            weighting: None,
         });
         let report = check(&doc);
         assert!(has(&report, "outputs[3].name", "must be unique"));

@@ -142,7 +142,7 @@ fn shipped_studies_load_and_expand() {
     let dir = manifest_dir().join("studies");
     let expected_cases = [
         ("paper-three-span.yaml", 1),
-        ("paper-internal-forces.yaml", 1),
+        ("paper-sign-off.yaml", 1),
         ("paper-perturbation.yaml", 1),
         ("paper-track-classes.yaml", 3),
         ("speed-sweep.yaml", 7),

@@ -17,6 +17,8 @@ use crate::track::measured::MeasuredProfile;
 pub struct ForcePoint {
     pub name: String,
     pub what: ForceOutput,
+    /// The frequency weighting its history passes through (from rest).
+    pub weighting: Option<crate::comfort::Weighting>,
 }
 
 /// What a moving-force output observes.
@@ -156,6 +158,7 @@ pub fn resolve_history(doc: &StudyDoc) -> HistoryCase {
                 ForcePoint {
                     name: o.name.clone(),
                     what,
+                    weighting: o.weighting,
                 }
             })
             .collect();

@@ -1,15 +1,18 @@
 //! The outputs of a study resolved against its system: which observable
 //! each named output reads and in which unit.
 
+use crate::comfort::Weighting;
 use crate::model::{Bridge, ForceKind, InternalForce, Observable, Quantity, System};
 use crate::study::{self, StudyDoc};
 
-/// One output as resolved: its study name, the observable and its unit.
+/// One output as resolved: its study name, the observable, its unit and
+/// the frequency weighting its values pass through.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NamedOutput {
     pub name: String,
     pub observable: Observable,
     pub unit: &'static str,
+    pub weighting: Option<Weighting>,
 }
 
 /// What a study quantity is in the model: a time derivative of a
@@ -112,6 +115,7 @@ pub fn outputs(doc: &StudyDoc, sys: &System) -> Vec<NamedOutput> {
                 name: o.name.clone(),
                 observable,
                 unit,
+                weighting: o.weighting,
             }
         })
         .collect()

@@ -56,6 +56,11 @@ impl ResolvedCase {
     pub fn observables(&self) -> Vec<Observable> {
         self.outputs.iter().map(|o| o.observable.clone()).collect()
     }
+
+    /// Each output's frequency weighting.
+    pub fn weightings(&self) -> Vec<Option<crate::comfort::Weighting>> {
+        self.outputs.iter().map(|o| o.weighting).collect()
+    }
 }
 
 /// The spectrum of a validated `track` block (its table attached by `study::load`).

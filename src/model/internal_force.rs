@@ -257,7 +257,11 @@ mod tests {
     /// matter to both.
     #[test]
     fn a_continuous_beams_modes_sum_to_its_three_moment_lines() {
-        let spans = [SPAN, (40.0, 4.0e11, 3.6e4, 0.01), (25.0, 1.5e11, 2.8e4, 0.01)];
+        let spans = [
+            SPAN,
+            (40.0, 4.0e11, 3.6e4, 0.01),
+            (25.0, 1.5e11, 2.8e4, 0.01),
+        ];
         let bridge = Bridge::continuous(&spans, 45);
         let n = bridge.n_modes();
         for (span, fraction) in [(0, 1.0), (1, 0.5), (2, 0.0)] {

@@ -7,6 +7,7 @@ use super::outcome::CaseOutcome;
 use super::results::{self, HistoryResult, Stored};
 use crate::case::HistoryCase;
 use crate::case::history::ForceOutput;
+use crate::comfort::Filter;
 use crate::error::{Error, Result};
 use crate::plan::CasePlan;
 use crate::solve::monte_carlo::simulate_profiles;
@@ -37,21 +38,29 @@ pub fn solve(h: &HistoryCase) -> Vec<f64> {
             let mut point = 0;
             m.outputs
                 .iter()
-                .flat_map(|o| match &o.what {
-                    ForceOutput::Deflection { acceleration, .. } => {
-                        point += 1;
-                        if *acceleration {
-                            r.acc[point - 1].clone()
-                        } else {
-                            r.disp[point - 1].clone()
+                .flat_map(|o| {
+                    let mut series = match &o.what {
+                        ForceOutput::Deflection { acceleration, .. } => {
+                            point += 1;
+                            if *acceleration {
+                                r.acc[point - 1].clone()
+                            } else {
+                                r.disp[point - 1].clone()
+                            }
                         }
+                        ForceOutput::Internal(f) => internal_force(&m.bridge, f, axles, &times),
+                    };
+                    // The bridge is at rest until the first axle enters at t = 0.
+                    if let Some(w) = o.weighting {
+                        Filter::new(w, m.grid.step).apply(&mut series);
                     }
-                    ForceOutput::Internal(f) => internal_force(&m.bridge, f, axles, &times),
+                    series
                 })
                 .collect()
         }
         HistoryCase::Profile(p) => {
             let obs: Vec<_> = p.outputs.iter().map(|o| o.observable.clone()).collect();
+            let weightings: Vec<_> = p.outputs.iter().map(|o| o.weighting).collect();
             // One lane: the histories' layout (o·times + n)·1 is the one above.
             simulate_profiles(
                 &p.system,
@@ -59,6 +68,7 @@ pub fn solve(h: &HistoryCase) -> Vec<f64> {
                 &obs,
                 vec![p.profile.clone()],
                 p.run_in,
+                &weightings,
             )
             .values
         }

@@ -14,7 +14,7 @@ use super::spectral::Bounds;
 use crate::case::ResolvedCase;
 use crate::error::{Error, Result};
 use crate::plan::CasePlan;
-use crate::solve::monte_carlo::simulate;
+use crate::solve::monte_carlo::{SampleSet, simulate};
 use crate::stats::Stencils;
 use crate::stats::ensemble::{self, Ensemble};
 use crate::store::manifest::FileInfo;
@@ -52,10 +52,13 @@ pub fn batch(
         &r.system,
         &r.schedule,
         &obs,
-        &mc.components,
-        mc.seed,
-        samples,
+        SampleSet {
+            components: &mc.components,
+            seed: mc.seed,
+            range: samples,
+        },
         mc.run_in,
+        &r.weightings(),
     );
     let (times, n) = (h.times, h.samples);
     let mut values = Ensemble::empty(obs.len() * times);

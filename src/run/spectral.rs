@@ -12,6 +12,7 @@ use super::outcome::CaseOutcome;
 use super::results::{self, FrfChunkResult, MeanResult, Stored};
 use crate::case::ResolvedCase;
 use crate::checks::{self, CheckRow};
+use crate::comfort::{Filter, Weighting};
 use crate::error::{Error, Result};
 use crate::plan::{CasePlan, JobKind};
 use crate::solve::{FrfChunk, Method, PerturbationFigures, StepMaps, solve_chunk, solve_mean};
@@ -22,12 +23,37 @@ use crate::stats::{
 use crate::store::manifest::{BandInfo, FileInfo, SolverInfo};
 use crate::store::parquet::{Column, Table};
 use crate::study::format_number;
+use num_complex::Complex64;
+
+/// Each weighted output's amplitudes times `W(f)` (its EPSD then is
+/// `|W(f)|²·S(f, t)`, and every spectral moment follows).
+fn weigh(chunk: &mut FrfChunk, weightings: &[Option<Weighting>]) {
+    let (times, nf) = (chunk.times, chunk.freqs_hz.len());
+    for (o, w) in weightings.iter().enumerate() {
+        let Some(w) = w else { continue };
+        let gains: Vec<Complex64> = chunk.freqs_hz.iter().map(|&f| w.response(f)).collect();
+        let block = o * times * nf..(o + 1) * times * nf;
+        let (re, im) = (&mut chunk.re[block.clone()], &mut chunk.im[block]);
+        for (i, (re, im)) in re.iter_mut().zip(im.iter_mut()).enumerate() {
+            let z = Complex64::new(*re, *im) * gains[i % nf];
+            (*re, *im) = (z.re, z.im);
+        }
+    }
+}
 
 /// The mean response of case `case_id` (named in errors).
 pub fn mean(r: &ResolvedCase, case_id: &str) -> Result<MeanResult> {
     let obs = r.observables();
     let times = r.schedule.grid.len();
-    let mean = solve_mean(&r.system, &r.schedule, &obs);
+    let mut mean = solve_mean(&r.system, &r.schedule, &obs);
+    // A weighted output's mean is the filter's response to the mean, from
+    // rest like the mean itself.
+    for (o, w) in r.weightings().into_iter().enumerate() {
+        if let Some(w) = w {
+            let series = &mut mean.values[o * times..(o + 1) * times];
+            Filter::new(w, r.schedule.grid.step).apply(series);
+        }
+    }
     if let Some(i) = mean.values.iter().position(|x| !x.is_finite()) {
         let (o, n) = (i / times, i % times);
         return Err(Error::Solver(format!(
@@ -54,7 +80,8 @@ pub fn frf_chunk(
 ) -> Result<FrfChunkResult> {
     let obs = r.observables();
     let freqs = &r.freqs.hz[range.clone()];
-    let (chunk, figures) = solve_chunk(&r.system, &r.schedule, freqs, &obs, r.method, maps);
+    let (mut chunk, figures) = solve_chunk(&r.system, &r.schedule, freqs, &obs, r.method, maps);
+    weigh(&mut chunk, &r.weightings());
     check_finite(&chunk, r, case_id)?;
     let unit = r.spectrum.unit_shape();
     let psd: Vec<f64> = freqs

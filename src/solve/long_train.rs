@@ -91,7 +91,7 @@ fn a_long_train_samples_the_plain_kernels_bits() {
     let (sys, schedule, obs) = long_case();
     let run = |narrow: bool| {
         let profiles: Vec<Wave> = (0..8).map(|l| Wave(l as f64)).collect();
-        simulate_profiles_narrowed(&sys, &schedule, &obs, profiles, 0.5, narrow)
+        simulate_profiles_narrowed(&sys, &schedule, &obs, profiles, 0.5, &[], narrow)
     };
     let narrow = run(true);
     assert!(narrow.values.iter().any(|&x| x != 0.0));

@@ -9,6 +9,7 @@ use std::ops::Range;
 use super::response::OutputState;
 use super::rk4::{Staged, march};
 use super::schedule::{Schedule, TimeGrid};
+use crate::comfort::{Filter, Weighting};
 use crate::lanes::{RowSink, StateRows};
 use crate::model::observable::evaluate_all;
 use crate::model::operator::Rows;
@@ -153,7 +154,15 @@ impl<'a, P: LaneSource> McSystem<'a, P> {
     /// rigid track and the bridge stays at rest, its rows exact zeros: with
     /// `vehicle_only` the run-in (most of the steps) integrates the
     /// vehicle's rows alone, to the same bits.
-    fn run_in(&mut self, warm: &Schedule, u: &mut [f64], v: &mut [f64]) {
+    /// `at_output(k, mc, u, v)` sees the state at each of the run-in's
+    /// output times (only the vehicle's rows with `vehicle_only`).
+    fn run_in(
+        &mut self,
+        warm: &Schedule,
+        u: &mut [f64],
+        v: &mut [f64],
+        at_output: impl FnMut(usize, &mut Self, &[f64], &[f64]),
+    ) {
         if warm.intervals.is_empty() {
             return;
         }
@@ -164,7 +173,29 @@ impl<'a, P: LaneSource> McSystem<'a, P> {
             self.sys.n_dofs()
         };
         let (u, v) = (&mut u[..rows * lanes], &mut v[..rows * lanes]);
-        march(self, warm, lanes, u, v, |_, _, _, _| {});
+        march(self, warm, lanes, u, v, at_output);
+    }
+
+    /// Every output of every lane at output time `k` of `schedule` into
+    /// `rows[o * lanes + l]`.
+    fn outputs_at(
+        &mut self,
+        schedule: &Schedule,
+        k: usize,
+        observables: &[Observable],
+        x: StateRows<'_>,
+        out: &mut OutputState,
+        rows: &mut [f64],
+    ) {
+        let t = schedule.grid.time(k);
+        // The output stage reuses stage 0's buffers: the next substep
+        // prepares them again.
+        self.fill(0, t, schedule.output_side(k));
+        if let Some(a) = &self.activity {
+            a.restrict_to_outputs(&mut self.cfg[0]);
+        }
+        let r = out.response(self.sys, &self.cfg[0], self.excitation(0), x);
+        evaluate_all(observables, self.sys, r, true, rows);
     }
 }
 
@@ -195,17 +226,30 @@ impl<P: LaneSource> Staged for McSystem<'_, P> {
     }
 }
 
-/// Simulates samples `samples` (indices into the seeded sample sequence)
-/// and returns every output's history on the schedule's output grid.
+/// Which irregularity samples a batch draws: indices `range` into the
+/// sequence of seed `seed`, each a sum of `components`' cosines.
+#[derive(Debug, Clone)]
+pub struct SampleSet<'a> {
+    pub components: &'a Components,
+    pub seed: u64,
+    pub range: Range<u64>,
+}
+
+/// Simulates the samples `set` and returns every output's history on the
+/// schedule's output grid (`weightings` as in [`simulate_profiles`]).
 pub fn simulate(
     sys: &System,
     schedule: &Schedule,
     observables: &[Observable],
-    components: &Components,
-    seed: u64,
-    samples: Range<u64>,
+    set: SampleSet<'_>,
     run_in: f64,
+    weightings: &[Option<Weighting>],
 ) -> McHistories {
+    let SampleSet {
+        components,
+        seed,
+        range: samples,
+    } = set;
     let run_in = TimeGrid::new(run_in, schedule.grid.step).end();
     let last_offset = sys
         .vehicle
@@ -222,21 +266,33 @@ pub fn simulate(
         .map(|s| phases(seed, s, components.omega.len()))
         .collect();
     let batch = ProfileBatch::tabulate(components, &ph, x0, x1, &mut planner);
-    simulate_profiles(sys, schedule, observables, batch, run_in)
+    simulate_profiles(sys, schedule, observables, batch, run_in, weightings)
 }
 
 /// Integrates one lane per profile (from rest at `t = −run_in`, `run_in`
 /// rounded down to whole output steps) and returns every output's history on
 /// the schedule's output grid: the engine of [`simulate`], and of the
-/// deterministic response to a measured profile.
+/// deterministic response to a measured profile. An output with a
+/// weighting (`weightings[o]`, none when the slice is empty) passes through
+/// its filter from rest at `t = −run_in`, so that the filter too is
+/// stationary at `t = 0`.
 pub fn simulate_profiles<P: LaneSource>(
     sys: &System,
     schedule: &Schedule,
     observables: &[Observable],
     profiles: P,
     run_in: f64,
+    weightings: &[Option<Weighting>],
 ) -> McHistories {
-    simulate_profiles_narrowed(sys, schedule, observables, profiles, run_in, true)
+    simulate_profiles_narrowed(
+        sys,
+        schedule,
+        observables,
+        profiles,
+        run_in,
+        weightings,
+        true,
+    )
 }
 
 /// [`simulate_profiles`], forming only the rows the train reaches
@@ -247,6 +303,7 @@ pub(crate) fn simulate_profiles_narrowed<P: LaneSource>(
     observables: &[Observable],
     profiles: P,
     run_in: f64,
+    weightings: &[Option<Weighting>],
     narrow: bool,
 ) -> McHistories {
     let lanes = profiles.lanes();
@@ -261,27 +318,43 @@ pub(crate) fn simulate_profiles_narrowed<P: LaneSource>(
     } else {
         None
     };
-    let mut mc = McSystem::new(sys, profiles, -run_in, vehicle_only, activity);
+    let mut filters: Vec<Vec<Filter>> = (0..observables.len())
+        .map(|o| match weightings.get(o).copied().flatten() {
+            Some(w) => vec![Filter::new(w, schedule.grid.step); lanes],
+            None => Vec::new(),
+        })
+        .collect();
+    let weighted = filters.iter().any(|f| !f.is_empty());
+    // The filters run over the run-in's outputs too, which need the whole
+    // state (the bridge's rows are exact zeros before t = 0 either way).
+    let mut mc = McSystem::new(sys, profiles, -run_in, vehicle_only && !weighted, activity);
     let (mut u, mut v) = (vec![0.0; n * lanes], vec![0.0; n * lanes]);
     let warm = Schedule::new(run_in_grid, schedule.substeps, &[]);
-    mc.run_in(&warm, &mut u, &mut v);
+    let mut out = OutputState::default();
+    let mut rows = vec![0.0; observables.len() * lanes];
+    let filter_rows = |filters: &mut [Vec<Filter>], rows: &mut [f64]| {
+        for (o, fs) in filters.iter_mut().enumerate() {
+            for (f, x) in fs.iter_mut().zip(&mut rows[o * lanes..(o + 1) * lanes]) {
+                *x = f.step(*x);
+            }
+        }
+    };
+    mc.run_in(&warm, &mut u, &mut v, |k, m, u, v| {
+        // The run-in's last output time is t = 0, the window's first.
+        if weighted && k + 1 < warm.grid.len() {
+            let x = StateRows::all(u, v, lanes);
+            m.outputs_at(&warm, k, observables, x, &mut out, &mut rows);
+            filter_rows(&mut filters, &mut rows);
+        }
+    });
     mc.offset = 0.0;
     mc.vehicle_only = false;
     let times = schedule.grid.len();
     let mut values = vec![0.0; observables.len() * times * lanes];
-    let mut out = OutputState::default();
-    let mut rows = vec![0.0; observables.len() * lanes];
     march(&mut mc, schedule, lanes, &mut u, &mut v, |k, m, u, v| {
-        let t = schedule.grid.time(k);
-        // The output stage reuses stage 0's buffers: the next substep
-        // prepares them again.
-        m.fill(0, t, schedule.output_side(k));
-        if let Some(a) = &m.activity {
-            a.restrict_to_outputs(&mut m.cfg[0]);
-        }
         let x = StateRows::all(u, v, lanes);
-        let r = out.response(m.sys, &m.cfg[0], m.excitation(0), x);
-        evaluate_all(observables, m.sys, r, true, &mut rows);
+        m.outputs_at(schedule, k, observables, x, &mut out, &mut rows);
+        filter_rows(&mut filters, &mut rows);
         for o in 0..observables.len() {
             let i = (o * times + k) * lanes;
             values[i..i + lanes].copy_from_slice(&rows[o * lanes..(o + 1) * lanes]);
@@ -323,7 +396,7 @@ mod tests {
             let mut mc = McSystem::new(&sys, profiles, -warm.grid.end(), vehicle_only, None);
             let n = sys.n_dofs() * lanes;
             let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
-            mc.run_in(&warm, &mut u, &mut v);
+            mc.run_in(&warm, &mut u, &mut v, |_, _, _, _| {});
             (u, v)
         };
         let (whole, alone) = (state(false), state(true));

@@ -598,6 +598,12 @@ pub struct Output {
     /// (N, V = dM/dx).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quantity: Option<Quantity>,
+    /// A frequency weighting of an acceleration output (ISO 2631 / EN 12299): `wb`
+    /// (vertical, rail vehicles), `wk` (vertical), `wd` (horizontal). The output is then the
+    /// weighted acceleration: its EPSD is |W(f)|²·S(f,t), its mean and Monte Carlo paths pass
+    /// through the same filter in the time domain.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weighting: Option<crate::comfort::Weighting>,
 }
 
 /// Schema transform: "exactly one target; quantity only where it applies".

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../../schemas/study.schema.json
 name: mc-forces
-description: CI-sized Monte Carlo validation of the internal forces (moment, shear, reactions)
+description: CI-sized Monte Carlo validation of the internal forces (moment, shear, reactions) and a comfort-weighted car-body acceleration
 bridge:
   spans:                          # in order along the track, x = 0 at the start of the first
     - {length: 30.0, EI: 2.459e11, mass_per_length: 3.14e4, damping_ratio: 0.01}
@@ -40,6 +40,7 @@ outputs:
   - {name: v_q1,   bridge_point: {span: 1, position: 0.25}, quantity: shear_force}
   - {name: r1,     support_reaction: 1}
   - {name: r2,     support_reaction: 2}
+  - {name: body_wb, dof: body.bounce, quantity: acceleration, weighting: wb}
 epsd:
   every: 0.01                     # optional, default 0.01 s (or time.step if larger): the EPSD's
                                   # time grid; moments always stay on the full time grid

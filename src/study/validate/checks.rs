@@ -21,6 +21,10 @@ pub enum CheckedKind {
 impl CheckedKind {
     /// Whether `out` is an output this check can use.
     pub fn accepts(self, out: &Output) -> bool {
+        // The limits are on the acceleration itself, not a weighted one.
+        if out.weighting.is_some() {
+            return false;
+        }
         let target = out.target();
         if let (CheckedKind::BodyAcceleration, Ok(OutputTarget::Dof { dof, quantity })) =
             (self, &target)

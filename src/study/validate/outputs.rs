@@ -3,7 +3,7 @@
 //! stiffness is known. Which DOFs and wheelsets exist depends on the built
 //! vehicle and is checked in `case::check`.
 
-use super::super::format::StudyDoc;
+use super::super::format::{Quantity, StudyDoc};
 use super::super::keypath::{KeyPath, path};
 use super::super::number::format_number as num;
 use super::checker::Checker;
@@ -52,6 +52,19 @@ impl Checker {
                          (at x = 0) to {} (the bridge's end)",
                         out.name,
                         spans + 1
+                    ),
+                );
+            }
+            if let Some(w) = out.weighting
+                && out.quantity != Some(Quantity::Acceleration)
+            {
+                self.fail(
+                    at.key("weighting"),
+                    format!(
+                        "output `{}`: `weighting: {}` weights an acceleration; it needs \
+                         `quantity: acceleration` on a `dof` or `bridge_point`",
+                        out.name,
+                        w.name()
                     ),
                 );
             }

@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../schemas/study.schema.json
-name: paper-internal-forces       # [a-z0-9_-]+, names the output folder
-description: Seed paper case, bending moments, shear and support reactions (mode-acceleration method)
+name: paper-sign-off              # [a-z0-9_-]+, names the output folder
+description: Seed paper case, what engineers sign off - bending moments, shear, support reactions, comfort-weighted car-body acceleration
 bridge:
   spans:                          # in order along the track, x = 0 at the start of the first
     - {length: 30.0, EI: 2.459e11, mass_per_length: 3.14e4, damping_ratio: 0.01}
@@ -35,6 +35,7 @@ solver:
   order: 2                        # perturbation order (used by perturbation only)
 bounds_sigma: 3.0                 # optional, default 3
 outputs:                          # internal forces: sagging moments positive, reactions upward
+  - {name: body_acc_wb, dof: body.bounce, quantity: acceleration, weighting: wb}   # EN 12299 W_b
   - {name: m_mid1,  bridge_point: {span: 1, position: 0.5},  quantity: bending_moment}   # N·m
   - {name: m_q1,    bridge_point: {span: 1, position: 0.25}, quantity: bending_moment}
   - {name: v_q1,    bridge_point: {span: 1, position: 0.25}, quantity: shear_force}      # N, V = dM/dx
