@@ -15,11 +15,18 @@ fn study() -> PathBuf {
 }
 
 fn run(out: &Path, jobs: &str) {
+    run_with(&study(), out, &["--jobs", jobs]);
+}
+
+/// `vbi-study run --quiet <extra> --out <out> <study>`, which must succeed.
+fn run_with(study: &Path, out: &Path, extra: &[&str]) {
     let o = Command::cargo_bin("vbi-study")
         .unwrap()
-        .args(["run", "--quiet", "--jobs", jobs, "--out"])
+        .args(["run", "--quiet"])
+        .args(extra)
+        .arg("--out")
         .arg(out)
-        .arg(study())
+        .arg(study)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -130,29 +137,31 @@ fn compare_fails_when_the_spectral_sd_is_off() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("mc-small/base"));
 }
 
-/// Issue #7's acceptance: a 3-vehicle train (45 DOFs, 12 wheelsets) on the
-/// paper's bridge, spectral against Monte Carlo, with outputs on the first
-/// and the last vehicle and the third vehicle's leading contact force.
-#[test]
-fn a_three_vehicle_train_agrees_with_its_monte_carlo_ensemble() {
+/// `vbi-study run` of `tests/data/<file>` into a fresh folder, then
+/// `compare` of it, which must succeed: its report.
+fn run_and_compare(file: &str) -> String {
     let tmp = tempfile::tempdir().unwrap();
-    let study = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/mc-train.yaml");
-    let o = Command::cargo_bin("vbi-study")
-        .unwrap()
-        .args(["run", "--quiet", "--out"])
-        .arg(tmp.path())
-        .arg(&study)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let study = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(file);
+    run_with(&study, tmp.path(), &[]);
     let o = Command::cargo_bin("vbi-study")
         .unwrap()
         .arg("compare")
         .arg(tmp.path())
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success(), "{text}");
+    text
+}
+
+/// Issue #7's acceptance: a 3-vehicle train (45 DOFs, 12 wheelsets) on the
+/// paper's bridge, spectral against Monte Carlo, with outputs on the first
+/// and the last vehicle and the third vehicle's leading contact force.
+#[test]
+fn a_three_vehicle_train_agrees_with_its_monte_carlo_ensemble() {
+    let text = run_and_compare("mc-train.yaml");
     assert!(!text.contains("OUT"), "{text}");
     // 6 outputs × 8 times × (σ, μ).
     assert!(text.contains("of 96 comparisons outside"), "{text}");
@@ -171,24 +180,7 @@ fn a_three_vehicle_train_agrees_with_its_monte_carlo_ensemble() {
 /// inside the ensemble's intervals like every other output.
 #[test]
 fn internal_forces_and_weighted_accelerations_agree_with_monte_carlo() {
-    let tmp = tempfile::tempdir().unwrap();
-    let study = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/mc-forces.yaml");
-    let o = Command::cargo_bin("vbi-study")
-        .unwrap()
-        .args(["run", "--quiet", "--out"])
-        .arg(tmp.path())
-        .arg(&study)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = Command::cargo_bin("vbi-study")
-        .unwrap()
-        .arg("compare")
-        .arg(tmp.path())
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{text}");
+    let text = run_and_compare("mc-forces.yaml");
     assert!(
         text.contains(
             "every compared value inside its interval at 99 % for all comparisons together"

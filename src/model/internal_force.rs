@@ -90,9 +90,9 @@ impl InternalForce {
         let line = bridge.influence_line(target)?;
         let (first, n) = bridge.touched(span);
         let (mut d2, mut d3) = (vec![0.0; n], vec![0.0; n]);
-        bridge
-            .bending_on(span, s.start + xi, &mut d2, &mut d3)
-            .then_some(())?;
+        if !bridge.bending_on(span, s.start + xi, &mut d2, &mut d3) {
+            return None;
+        }
         let derivative = if kind == ForceKind::BendingMoment {
             d2
         } else {
@@ -118,9 +118,9 @@ impl InternalForce {
             };
             let (first, n) = bridge.touched(span);
             let (mut d2, mut d3) = (vec![0.0; n], vec![0.0; n]);
-            bridge
-                .bending_on(span, s.start + at * s.length, &mut d2, &mut d3)
-                .then_some(())?;
+            if !bridge.bending_on(span, s.start + at * s.length, &mut d2, &mut d3) {
+                return None;
+            }
             for (k, d) in d3.iter().enumerate() {
                 let v = -sign * s.bending_stiffness * d;
                 match values.iter_mut().find(|(m, _)| *m == first + k) {
@@ -211,27 +211,28 @@ impl InternalForce {
         }
     }
 
-    /// The output from the modal part of its kept modes at time `t`, given
-    /// per mode as `q(mode)`, and the loads `(span, x, Q)` on the bridge:
-    /// the same sum as [`Self::load_weight`] for a model without wheels
-    /// (the moving forces), with shapes from `bridge`.
+    /// The output from its kept modes' displacements `q(k)` (`k` in the
+    /// order of [`Self::modes`]) and the loads `(span, x, Q)` on the
+    /// bridge: the same sum as for wheels ([`Self::load_weight`]), for a
+    /// model without them (the moving forces), with shapes from `bridge`
+    /// into `g` (at least [`Bridge::max_touched`] long).
     pub fn from_loads(
         &self,
         bridge: &Bridge,
         q: impl Fn(usize) -> f64,
         loads: impl Iterator<Item = (usize, f64, f64)>,
+        g: &mut [f64],
     ) -> f64 {
         let mut x_out = 0.0;
-        for t in &self.modal {
-            x_out = t.value.mul_add(q(t.mode), x_out);
+        for (k, t) in self.modal.iter().enumerate() {
+            x_out = t.value.mul_add(q(k), x_out);
         }
-        let n = bridge.max_touched();
-        let (mut g, mut gp) = (vec![0.0; n], vec![0.0; n]);
         for (span, x, load) in loads {
             let (first, len) = bridge.touched(span);
-            bridge.shapes_on(span, x, &mut g[..len], &mut gp[..len]);
+            let (shapes, slopes) = g.split_at_mut(len);
+            bridge.shapes_on(span, x, shapes, &mut slopes[..len]);
             x_out = self
-                .load_weight(span, x, first, &g[..len])
+                .load_weight(span, x, first, shapes)
                 .mul_add(load, x_out);
         }
         x_out

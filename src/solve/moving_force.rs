@@ -194,25 +194,21 @@ pub fn internal_force(
     axles: Axles<'_>,
     times: &[f64],
 ) -> Vec<f64> {
-    let modes: Vec<usize> = force.modes().collect();
-    let histories: Vec<Vec<f64>> = modes
-        .iter()
-        .map(|&m| {
+    let histories: Vec<Vec<f64>> = force
+        .modes()
+        .map(|m| {
             let [q, _] = mode_history(bridge, m, axles, times);
             q
         })
         .collect();
+    // Shapes and slopes of the modes under a load.
+    let mut scratch = vec![0.0; 2 * bridge.max_touched()];
     times
         .iter()
         .enumerate()
         .map(|(i, &t)| {
-            let q = |m: usize| {
-                modes
-                    .iter()
-                    .position(|&k| k == m)
-                    .map_or(0.0, |k| histories[k][i])
-            };
-            force.from_loads(bridge, q, axles.on_bridge(bridge, t))
+            let q = |k: usize| histories[k][i];
+            force.from_loads(bridge, q, axles.on_bridge(bridge, t), &mut scratch)
         })
         .collect()
 }

@@ -41,27 +41,17 @@ pub struct ContinuousBeam {
     modes: Vec<BeamMode>,
 }
 
-/// Basis values and first two derivatives at `ξ` on a span of length `l`.
-fn basis(beta: f64, l: f64, xi: f64) -> [[f64; 4]; 3] {
-    let (s, c) = (beta * xi).sin_cos();
-    let e0 = (-beta * xi).exp();
-    let e1 = (-beta * (l - xi)).exp();
-    let b2 = beta * beta;
-    [
-        [s, c, e0, e1],
-        [beta * c, -beta * s, -beta * e0, beta * e1],
-        [-b2 * s, -b2 * c, b2 * e0, b2 * e1],
-    ]
-}
-
-/// Basis second and third derivatives at `ξ` (the bending moment's and the
-/// shear's shapes, up to `−EI`).
-fn bending_basis(beta: f64, l: f64, xi: f64) -> [[f64; 4]; 2] {
+/// Basis values and first three derivatives at `ξ` on a span of length
+/// `l` (rows 2 and 3: the bending moment's and the shear's shapes, up to
+/// `−EI`).
+fn basis(beta: f64, l: f64, xi: f64) -> [[f64; 4]; 4] {
     let (s, c) = (beta * xi).sin_cos();
     let e0 = (-beta * xi).exp();
     let e1 = (-beta * (l - xi)).exp();
     let (b2, b3) = (beta * beta, beta * beta * beta);
     [
+        [s, c, e0, e1],
+        [beta * c, -beta * s, -beta * e0, beta * e1],
         [-b2 * s, -b2 * c, b2 * e0, b2 * e1],
         [-b3 * c, b3 * s, -b3 * e0, b3 * e1],
     ]
@@ -173,25 +163,24 @@ impl ContinuousBeam {
 
     /// `φ_n(x)`, `φ'_n(x)` of every mode, using span `span`'s expression.
     pub fn shapes(&self, span: usize, x: f64, g: &mut [f64], gp: &mut [f64]) {
-        let sp = &self.spans[span];
-        let xi = x - sp.start;
-        for (k, m) in self.modes.iter().enumerate() {
-            let b = basis(m.beta[span], sp.length, xi);
-            let c = &m.coef[span];
-            g[k] = (0..4).map(|i| c[i] * b[0][i]).sum();
-            gp[k] = (0..4).map(|i| c[i] * b[1][i]).sum();
-        }
+        self.derivatives(span, x, [0, 1], g, gp);
     }
 
     /// `φ″_n(x)`, `φ‴_n(x)` of every mode, using span `span`'s expression.
     pub fn bending(&self, span: usize, x: f64, d2: &mut [f64], d3: &mut [f64]) {
+        self.derivatives(span, x, [2, 3], d2, d3);
+    }
+
+    /// The derivatives of orders `orders` of every mode at `x` on span
+    /// `span` into `a` and `b`.
+    fn derivatives(&self, span: usize, x: f64, orders: [usize; 2], a: &mut [f64], b: &mut [f64]) {
         let sp = &self.spans[span];
         let xi = x - sp.start;
         for (k, m) in self.modes.iter().enumerate() {
-            let b = bending_basis(m.beta[span], sp.length, xi);
+            let d = basis(m.beta[span], sp.length, xi);
             let c = &m.coef[span];
-            d2[k] = (0..4).map(|i| c[i] * b[0][i]).sum();
-            d3[k] = (0..4).map(|i| c[i] * b[1][i]).sum();
+            a[k] = (0..4).map(|i| c[i] * d[orders[0]][i]).sum();
+            b[k] = (0..4).map(|i| c[i] * d[orders[1]][i]).sum();
         }
     }
 
