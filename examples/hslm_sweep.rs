@@ -1,6 +1,8 @@
 //! HSLM-A1…A10 speed sweep on one simply supported span (the paper's 30 m
 //! span by default): max |acceleration| and |deflection| at mid-span for
-//! every speed, and the resonance peaks against v = f₁·D/i.
+//! every speed: the largest over the swept range (which may sit at its
+//! end, above the last resonance in range), and the resonance peaks
+//! (interior local maxima) against v = f₁·D/i.
 //!
 //! `cargo run --release --example hslm_sweep [v_min v_max step]`
 
@@ -54,7 +56,25 @@ fn main() {
             .map(|w| w[1])
             .collect();
         peaks.sort_by(|a, b| b.2.total_cmp(&a.2));
-        print!("{:>3} (D = {} m):", train.name, train.coach_length);
+        let top = curve
+            .iter()
+            .copied()
+            .max_by(|a, b| a.2.total_cmp(&b.2))
+            .expect("at least one speed");
+        let w_top = curve.iter().map(|c| c.1).fold(0.0, f64::max);
+        let edge = if top.0 == speeds[0] || top.0 == speeds[speeds.len() - 1] {
+            " (end of the range)"
+        } else {
+            ""
+        };
+        print!(
+            "{:>3} (D = {} m): max over {lo}–{hi} m/s: |a| = {:.3} m/s² at {:.2} m/s{edge}, |w| = {:.2} mm;",
+            train.name,
+            train.coach_length,
+            top.2,
+            top.0,
+            w_top * 1e3
+        );
         for (v, d, a) in peaks.iter().take(2) {
             let i = (f1 * train.coach_length / v).round().max(1.0);
             let pred = f1 * train.coach_length / i;

@@ -41,6 +41,22 @@ pub enum Command {
     Validate(StudyArgs),
     /// Show the job graph: cases, jobs, what is already done and why a job would re-run.
     Plan(StudyArgs),
+    /// Show what a study's model is before running it: bridge modes, vehicle suspension
+    /// modes, axle loads, the crossing, resonance speeds, the internal step.
+    Model {
+        /// Study files (YAML).
+        #[arg(required = true)]
+        studies: Vec<PathBuf>,
+        /// The case shown (a case id; repeat for more) [default: the first case].
+        #[arg(long, value_name = "ID")]
+        case: Vec<String>,
+        /// Every case of each study.
+        #[arg(long, conflicts_with = "case")]
+        all: bool,
+        /// Accept sweeps of more than 10 000 cases.
+        #[arg(long)]
+        yes: bool,
+    },
     /// Show what an output folder holds and whether its files are intact.
     Status {
         /// The output folder of earlier runs.
@@ -67,15 +83,49 @@ pub enum Command {
         /// Times of the EPSD slices, s, comma-separated [default: 4 evenly spaced].
         #[arg(long, value_delimiter = ',', value_name = "T")]
         times: Vec<f64>,
+        /// Only these studies (folder names under DIR), comma-separated [default: all].
+        #[arg(long, value_delimiter = ',', value_name = "NAME")]
+        study: Vec<String>,
+        /// Only this case (a case id, e.g. `speed=60`; repeat for more) [default: all];
+        /// sweep figures then span the chosen cases.
+        #[arg(long, value_name = "ID")]
+        case: Vec<String>,
     },
     /// Write a self-contained HTML summary per study: `DIR/<study>/report.html`.
     Report {
         /// The output folder of earlier runs.
         #[arg(default_value = "outputs")]
         dir: PathBuf,
+        /// Only these studies (folder names under DIR), comma-separated [default: all].
+        #[arg(long, value_delimiter = ',', value_name = "NAME")]
+        study: Vec<String>,
+    },
+    /// Per study, case and output: the peak of |μ| + κσ and when, the peak σ, the peak |μ|
+    /// (deterministic cases: the peak |x|); writes `DIR/<study>/summary.parquet` and prints them.
+    Summary {
+        /// The output folder of earlier runs.
+        #[arg(default_value = "outputs")]
+        dir: PathBuf,
+        /// How to print: an aligned table or Markdown (display units: mm, kN), or CSV (SI).
+        #[arg(long, value_enum, default_value = "table")]
+        format: crate::summary::Style,
+        /// Only these studies (folder names under DIR), comma-separated [default: all].
+        #[arg(long, value_delimiter = ',', value_name = "NAME")]
+        study: Vec<String>,
+        /// Only this case (a case id; repeat for more) [default: all].
+        #[arg(long, value_name = "ID")]
+        case: Vec<String>,
     },
     /// Print the JSON Schema of study files (for editors: see the first line of the shipped studies).
     Schema,
+    /// Print a shell completion script: `vbi-study completions bash > ~/.local/share/bash-completion/completions/vbi-study`.
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff): `vbi-study man > vbi-study.1; man ./vbi-study.1`.
+    Man,
     /// List the vehicle library: preset names for `train: [{preset: …}]`, what they are,
     /// their main parameters and where the numbers come from.
     Vehicles,
@@ -165,14 +215,72 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Slurm(a) => cmd_slurm(a),
         Command::Validate(a) => cmd_validate(a),
         Command::Plan(a) => cmd_plan(a),
+        Command::Model {
+            studies,
+            case,
+            all,
+            yes,
+        } => cmd_model(&studies, &case, all, yes),
         Command::Status { dir } => store::status::show(&dir),
         Command::Compare { dir, times } => compare::compare_dir(&dir, times),
-        Command::Plot { dir, format, times } => cmd_plot(&dir, format, times),
-        Command::Report { dir } => {
-            for p in report::report_dir(&dir)? {
+        Command::Plot {
+            dir,
+            format,
+            times,
+            study,
+            case,
+        } => cmd_plot(
+            &dir,
+            format,
+            times,
+            plot::Filter {
+                studies: study,
+                cases: case,
+            },
+        ),
+        Command::Report { dir, study } => {
+            let filter = plot::Filter {
+                studies: study,
+                cases: Vec::new(),
+            };
+            for p in report::report_dir(&dir, &filter)? {
                 println!("{}", p.display());
             }
             Ok(())
+        }
+        Command::Summary {
+            dir,
+            format,
+            study,
+            case,
+        } => {
+            let filter = plot::Filter {
+                studies: study,
+                cases: case,
+            };
+            let (text, files) = crate::summary::summary_dir(&dir, &filter, format)?;
+            print!("{text}");
+            for f in &files {
+                eprintln!("wrote {}", f.display());
+            }
+            Ok(())
+        }
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut cmd = Cli::command();
+            clap_complete::generate(shell, &mut cmd, "vbi-study", &mut std::io::stdout());
+            Ok(())
+        }
+        Command::Man => {
+            use clap::CommandFactory;
+            let mut out = Vec::new();
+            clap_mangen::Man::new(Cli::command())
+                .render(&mut out)
+                .map_err(|e| Error::io("writing the manual page".to_string(), e))?;
+            use std::io::Write as _;
+            std::io::stdout()
+                .write_all(&out)
+                .map_err(|e| Error::io("writing the manual page".to_string(), e))
         }
         Command::Schema => {
             println!("{}", study::schema_json());
@@ -291,13 +399,68 @@ fn cmd_plan(a: StudyArgs) -> Result<()> {
     Ok(())
 }
 
-fn cmd_plot(dir: &Path, formats: Vec<Format>, times: Vec<f64>) -> Result<()> {
+fn cmd_model(studies: &[PathBuf], cases: &[String], all: bool, yes: bool) -> Result<()> {
+    let plan = plan::build(run::load_all(studies, yes)?);
+    for c in cases {
+        if !plan
+            .studies
+            .iter()
+            .any(|s| s.cases.iter().any(|k| &k.case.id == c))
+        {
+            let ids: Vec<&str> = plan
+                .studies
+                .iter()
+                .flat_map(|s| s.cases.iter().map(|k| k.case.id.as_str()))
+                .take(12)
+                .collect();
+            return Err(Error::Usage(format!(
+                "--case {c}: no such case; the cases include {}",
+                ids.join(", ")
+            )));
+        }
+    }
+    for sp in &plan.studies {
+        let n = sp.cases.len();
+        for (i, cp) in sp.cases.iter().enumerate() {
+            let chosen = all || cases.contains(&cp.case.id) || (cases.is_empty() && i == 0);
+            if !chosen {
+                continue;
+            }
+            let more = if n > 1 && !all && cases.is_empty() {
+                "; --case ID or --all for the others"
+            } else {
+                ""
+            };
+            println!(
+                "study {}, case {} ({} of {n}{more})",
+                sp.study.doc.name,
+                cp.case.id,
+                i + 1
+            );
+            print!(
+                "{}",
+                crate::overview::overview(&cp.model, cp.case.doc.time.end).text()
+            );
+            println!();
+        }
+    }
+    Ok(())
+}
+
+fn cmd_plot(dir: &Path, formats: Vec<Format>, times: Vec<f64>, filter: plot::Filter) -> Result<()> {
     if let Some(t) = times.iter().find(|t| !t.is_finite() || **t < 0.0) {
         return Err(Error::Usage(format!(
             "--times must be times ≥ 0 s within the window, got {t}"
         )));
     }
-    let files = plot::plot_dir(dir, &plot::Options { formats, times })?;
+    let files = plot::plot_dir(
+        dir,
+        &plot::Options {
+            formats,
+            times,
+            filter,
+        },
+    )?;
     for f in &files {
         println!("{}", f.display());
     }

@@ -11,7 +11,7 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
-use crate::plot::{self, CaseData, Figure};
+use crate::plot::{self, Case, Figure, HistoryData};
 use crate::store::manifest::{BandInfo, CaseInfo, JobStatus, Manifest};
 use crate::store::parquet;
 
@@ -53,6 +53,16 @@ const STYLE: &str = "body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;max
 table{border-collapse:collapse;margin:0.5em 0 1.5em}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
 th{background:#eee}td.l,th.l{text-align:left}.pass{color:#176e1c;font-weight:bold}.fail{color:#b00;font-weight:bold}\
 img{max-width:100%;border:1px solid #ddd;margin:4px 0}code,pre{font-size:90%}pre{background:#f6f6f6;padding:8px;overflow-x:auto}";
+
+/// A unit as the report prints it: none for a dimensionless quantity
+/// (whose files say `1`).
+fn unit_text(u: &str) -> String {
+    if u == "1" {
+        String::new()
+    } else {
+        plot::pretty_unit(u)
+    }
+}
 
 /// The checks table of a case, from its `checks.parquet`.
 fn checks_table(study_dir: &Path, case: &str, out: &mut String) -> Result<()> {
@@ -111,7 +121,7 @@ fn checks_table(study_dir: &Path, case: &str, out: &mut String) -> Result<()> {
             esc(&s("check", i)),
             esc(&s("output", i)),
             fmt(limit),
-            esc(&plot::pretty_unit(&s("unit", i))),
+            esc(&unit_text(&s("unit", i))),
             fmt(worst),
             t_worst,
             fmt(f("margin", i)),
@@ -128,7 +138,6 @@ fn checks_table(study_dir: &Path, case: &str, out: &mut String) -> Result<()> {
 /// The HTML of one study folder.
 pub fn study_html(study_dir: &Path) -> Result<String> {
     let m = Manifest::read(study_dir)?;
-    let cases: Vec<CaseData> = plot::load_study(study_dir, &m)?;
     let name = &m.study.name;
     let mut h = String::new();
     let _ = write!(
@@ -144,7 +153,7 @@ pub fn study_html(study_dir: &Path) -> Result<String> {
     let _ = writeln!(
         h,
         "<p>{} case(s); study file <code>{}</code> (SHA-256 <code>{}</code>); run finished {} by {} {} (commit <code>{}</code>) on {} thread(s).</p>",
-        cases.len(),
+        m.cases.len(),
         num(&m.study.path),
         num(&m.study.sha256),
         num(&m.run.finished),
@@ -155,13 +164,15 @@ pub fn study_html(study_dir: &Path) -> Result<String> {
     );
 
     // Checks of every case first: the answer a reader looks for.
-    h.push_str("<h2>Engineering checks</h2>\n");
+    let mut toc = vec![("checks".to_string(), "Engineering checks".to_string())];
+    h.push_str("<!--TOC-->");
+    h.push_str("<h2 id=checks>Engineering checks</h2>\n");
     let mut any = false;
-    for c in &cases {
-        if study_dir.join(&c.case).join("checks.parquet").is_file() {
+    for c in &m.cases {
+        if study_dir.join(&c.id).join("checks.parquet").is_file() {
             any = true;
-            let _ = writeln!(h, "<h3>case <code>{}</code></h3>", esc(&c.case));
-            checks_table(study_dir, &c.case, &mut h)?;
+            let _ = writeln!(h, "<h3>case <code>{}</code></h3>", esc(&c.id));
+            checks_table(study_dir, &c.id, &mut h)?;
         }
     }
     if !any {
@@ -170,47 +181,179 @@ pub fn study_html(study_dir: &Path) -> Result<String> {
         h.push_str("<p>worst = largest |μ| + κσ over the window (unloading: (P − μ_F + κσ_F)/P); P(exceed) = 1 − (1 − P₀)·exp(−∫h dt), h the Rice crossing rate with Vanmarcke's (1975) clumping correction.</p>\n");
     }
 
-    let sweep = plot::sweep_figures(&cases);
+    // Cases one at a time; the sweep figures need all of them, so their
+    // sections are written aside and follow the sweep.
+    let summary = crate::summary::study_rows(study_dir, &m, &plot::Filter::default())?;
+    let inlined = governing_cases(&summary);
+    let mut sections = String::new();
+    let set = plot::for_each_case(study_dir, &m, &plot::Filter::default(), |case| {
+        let id = &case.head().case;
+        let info = m
+            .cases
+            .iter()
+            .find(|c| &c.id == id)
+            .expect("the case was read from this manifest");
+        let figures = m.cases.len() <= INLINED_CASES || inlined.contains(id);
+        case_section(case, info, figures, &mut sections)
+    })?;
+    toc.push(("summary".into(), "Summary".into()));
+    h.push_str("<h2 id=summary>Summary</h2>\n");
+    summary_table(&summary, &mut h);
+    let sweep = plot::sweep_figures(&set);
     if !sweep.is_empty() {
-        h.push_str("<h2>Sweep</h2>\n");
+        toc.push(("sweep".into(), "Sweep".into()));
+        h.push_str("<h2 id=sweep>Sweep</h2>\n");
         for (n, f) in &sweep {
             h.push_str(&img(f, n)?);
         }
     }
-
-    for (c, info) in cases.iter().zip(&m.cases) {
-        case_section(c, info, &mut h)?;
+    for c in &m.cases {
+        toc.push((anchor(&c.id), format!("Case {}", c.id)));
     }
+    h.push_str(&sections);
     h.push_str("</body></html>\n");
-    Ok(h)
+    let mut nav = String::from("<nav><h2>Contents</h2><ul>\n");
+    for (id, title) in &toc {
+        let _ = writeln!(nav, "<li><a href=\"#{id}\">{}</a></li>", esc(title));
+    }
+    nav.push_str("</ul></nav>\n");
+    Ok(h.replacen("<!--TOC-->", &nav, 1))
+}
+
+/// Studies of at most this many cases have every case's figures inlined;
+/// larger sweeps only those of their governing cases (a page of hundreds of
+/// cases' figures would be hundreds of megabytes).
+const INLINED_CASES: usize = 12;
+
+/// The cases holding some output's largest `max |μ| + κσ` (or `|x|`).
+fn governing_cases(rows: &[crate::summary::Row]) -> Vec<String> {
+    let mut best: Vec<(&str, f64, &str)> = Vec::new();
+    for r in rows {
+        match best.iter_mut().find(|b| b.0 == r.output) {
+            Some(b) if r.peak.0 > b.1 => *b = (&r.output, r.peak.0, &r.case),
+            Some(_) => {}
+            None => best.push((&r.output, r.peak.0, &r.case)),
+        }
+    }
+    let mut cases: Vec<String> = best.into_iter().map(|b| b.2.to_string()).collect();
+    cases.dedup();
+    cases
+}
+
+/// An HTML id for a case id (which may hold `=`, `,` and `.`).
+fn anchor(case: &str) -> String {
+    let body: String = case
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .collect();
+    format!("case-{body}")
+}
+
+/// The `summary` rows of the study, in display units.
+fn summary_table(rows: &[crate::summary::Row], h: &mut String) {
+    h.push_str("<table><tr><th class=l>case</th><th class=l>output</th><th class=l>unit</th><th>max |μ| + κσ</th><th>at t (s)</th><th>max σ</th><th>at t (s)</th><th>max |μ|</th><th>at t (s)</th></tr>\n");
+    for r in rows {
+        let u = plot::units::shown(&r.unit);
+        let _ = write!(
+            h,
+            "<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td>",
+            esc(&r.case),
+            esc(&r.output),
+            esc(&unit_text(&u.label))
+        );
+        for (x, t) in [r.peak, r.peak_sd, r.peak_mean] {
+            let _ = write!(h, "<td>{}</td><td>{}</td>", fmt(x * u.scale), fmt(t));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n<p>Deterministic cases: the peak |x| in the first and last pairs; σ does not apply (–).</p>\n");
+}
+
+/// The peaks table of a deterministic case.
+fn peaks_table(d: &HistoryData, h: &mut String) {
+    h.push_str("<h3>Peaks</h3><table><tr><th class=l>output</th><th class=l>quantity</th><th>max |value|</th><th class=l>unit</th><th>at t (s)</th></tr>\n");
+    let p = &d.peaks;
+    let n = p.strings.get("output").map_or(0, |v| v.len());
+    for i in 0..n {
+        let out = &p.strings["output"][i];
+        let shown = plot::units::shown(d.head.units.get(out).map_or("", |s| s.as_str()));
+        let f = |c: &str| p.floats.get(c).map_or(f64::NAN, |v| v[i]);
+        let _ = writeln!(
+            h,
+            "<tr><td class=l>{}</td><td class=l>{}</td><td>{}</td><td class=l>{}</td><td>{:.3}</td></tr>",
+            esc(out),
+            esc(&p
+                .strings
+                .get("quantity")
+                .map_or(String::new(), |q| q[i].replace('_', " "))),
+            fmt(f("max_abs") * shown.scale),
+            esc(&shown.label),
+            f("t_at_max")
+        );
+    }
+    h.push_str("</table>\n");
 }
 
 /// The section of one case: parameters, solver, warnings, figures, files, jobs.
-fn case_section(c: &CaseData, info: &CaseInfo, h: &mut String) -> Result<()> {
-    let _ = writeln!(h, "<h2>Case <code>{}</code></h2>", esc(&c.case));
-    let p = &info.parameters;
+fn case_section(c: &Case, info: &CaseInfo, figures: bool, h: &mut String) -> Result<()> {
+    let id = &c.head().case;
     let _ = writeln!(
         h,
-        "<table><tr><th class=l>speed (m/s)</th><th class=l>track</th><th class=l>band (Hz)</th><th class=l>window (s)</th><th class=l>spans</th><th class=l>κ</th></tr><tr><td class=l>{}</td><td class=l>FRA class {}, k = {}</td><td class=l>{}–{}, {} points ({})</td><td class=l>0–{}, step {}</td><td class=l>{} × {} m, {} modes each</td><td class=l>{}</td></tr></table>",
-        num(&p["speed"]),
-        num(&p["track"]["class"]),
-        num(&p["track"]["safety_factor"]),
-        num(&p["frequency"]["min_hz"]),
-        num(&p["frequency"]["max_hz"]),
-        num(&p["frequency"]["points"]),
-        num(&p["frequency"]["spacing"]),
-        num(&p["time"]["end"]),
-        num(&p["time"]["step"]),
-        p["bridge"]["spans"].as_array().map_or(0, |a| a.len()),
-        num(&p["bridge"]["spans"][0]["length"]),
-        num(&p["bridge"]["modes_per_span"]),
-        num(&p["bounds_sigma"]),
+        "<h2 id={}>Case <code>{}</code></h2>",
+        anchor(id),
+        esc(id)
     );
+    let p = &info.parameters;
+    let spans = p["bridge"]["spans"].as_array().map_or(0, |a| a.len());
+    match c {
+        Case::Spectral(_) => {
+            let _ = writeln!(
+                h,
+                "<table><tr><th class=l>speed (m/s)</th><th class=l>track</th><th class=l>band (Hz)</th><th class=l>window (s)</th><th class=l>spans</th><th class=l>κ</th></tr><tr><td class=l>{}</td><td class=l>FRA class {}, k = {}</td><td class=l>{}–{}, {} points ({})</td><td class=l>0–{}, step {}</td><td class=l>{} × {} m, {} modes each</td><td class=l>{}</td></tr></table>",
+                num(&p["speed"]),
+                num(&p["track"]["class"]),
+                num(&p["track"]["safety_factor"]),
+                num(&p["frequency"]["min_hz"]),
+                num(&p["frequency"]["max_hz"]),
+                num(&p["frequency"]["points"]),
+                num(&p["frequency"]["spacing"]),
+                num(&p["time"]["end"]),
+                num(&p["time"]["step"]),
+                spans,
+                num(&p["bridge"]["spans"][0]["length"]),
+                num(&p["bridge"]["modes_per_span"]),
+                num(&p["bounds_sigma"]),
+            );
+        }
+        Case::History(_) => {
+            let train = match &p["moving_forces"] {
+                serde_json::Value::Null => "vehicle over a measured profile".to_string(),
+                mf => match mf["hslm"].as_str() {
+                    Some(t) => format!("HSLM {t} (EN 1991-2 Annex E), moving forces"),
+                    None => "moving forces (axle list)".to_string(),
+                },
+            };
+            let _ = writeln!(
+                h,
+                "<table><tr><th class=l>speed (m/s)</th><th class=l>train</th><th class=l>window (s)</th><th class=l>spans</th></tr><tr><td class=l>{}</td><td class=l>{}</td><td class=l>0–{}, step {}</td><td class=l>{} × {} m, {} modes each</td></tr></table>",
+                num(&p["speed"]),
+                esc(&train),
+                num(&p["time"]["end"]),
+                num(&p["time"]["step"]),
+                spans,
+                num(&p["bridge"]["spans"][0]["length"]),
+                num(&p["bridge"]["modes_per_span"]),
+            );
+        }
+    }
     let _ = writeln!(
         h,
         "<details><summary>all resolved parameters</summary><pre>{}</pre></details>",
         esc(&serde_json::to_string_pretty(p).unwrap_or_default())
     );
+    if let Some(model) = &info.model {
+        let _ = writeln!(h, "<h3>Model</h3><pre>{}</pre>", esc(&model.text()));
+    }
     solver_section(info, h);
     if !info.warnings.is_empty() {
         h.push_str("<h3>Warnings and notes</h3><ul>\n");
@@ -219,17 +362,30 @@ fn case_section(c: &CaseData, info: &CaseInfo, h: &mut String) -> Result<()> {
         }
         h.push_str("</ul>\n");
     }
+    if let Case::History(d) = c {
+        peaks_table(d, h);
+    }
     h.push_str("<h3>Figures</h3>\n");
-    let opts = plot::Options {
-        formats: vec![plot::Format::Png],
-        times: Vec::new(),
-    };
-    for (n, f) in plot::case_figures(c, &opts) {
-        // The slices repeat what the map shows; keep the page short.
-        if n.ends_with("_epsd_slices") {
-            continue;
+    if figures {
+        let opts = plot::Options {
+            formats: vec![plot::Format::Png],
+            times: Vec::new(),
+            filter: plot::Filter::default(),
+        };
+        for (n, f) in plot::figures_of(c, &opts) {
+            // The slices repeat what the map shows; keep the page short.
+            if n.ends_with("_epsd_slices") {
+                continue;
+            }
+            h.push_str(&img(&f, &format!("{id}/{n}"))?);
         }
-        h.push_str(&img(&f, &format!("{}/{n}", c.case))?);
+    } else {
+        let _ = writeln!(
+            h,
+            "<p>Not inlined (this case governs no output's peak); <code>vbi-study plot DIR --study {} --case '{}'</code> draws them.</p>",
+            esc(&c.head().study),
+            esc(id)
+        );
     }
     h.push_str("<h3>Files</h3><table><tr><th class=l>file</th><th>rows</th><th>bytes</th><th class=l>SHA-256</th></tr>\n");
     for f in &info.files {
@@ -316,8 +472,8 @@ fn band_row(b: &BandInfo, h: &mut String) {
 }
 
 /// Writes `DIR/<study>/report.html` for every study; returns the paths.
-pub fn report_dir(dir: &Path) -> Result<Vec<PathBuf>> {
-    let studies = plot::study_dirs(dir)?;
+pub fn report_dir(dir: &Path, filter: &plot::Filter) -> Result<Vec<PathBuf>> {
+    let studies = filter.study_dirs(dir)?;
     let staging = plot::private_staging(dir)?;
     let mut out = Vec::new();
     for sd in studies {

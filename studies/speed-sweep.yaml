@@ -46,4 +46,4 @@ epsd:
 sweep:                            # case ids speed=40 … speed=100
   # The frequency band stays 0.6–60 Hz for every speed, so the band of
   # track wavelengths covered changes with speed (v/60 … v/0.6 m).
-  speed: [40, 50, 60, 70, 80, 90, 100]
+  speed: {from: 40, to: 100, step: 10}   # the same as [40, 50, 60, 70, 80, 90, 100]

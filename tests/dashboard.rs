@@ -1,8 +1,10 @@
-//! The Python dashboard example (`examples/dashboard/`) on a small study:
-//! a venv under `target/` (kept between runs) with the pinned polars and
-//! matplotlib from PyPI, the script run headless, and its figures checked
-//! to be PNGs of one per output plus the checks table. Skipped, with the
-//! reason printed, only when the packages cannot be installed.
+//! The Python dashboard example (`examples/dashboard/`) on a folder holding
+//! a spectral and a deterministic study: a venv under `target/` (kept
+//! between runs) with the pinned polars, matplotlib and pyarrow from PyPI,
+//! the script run headless, and its figures checked to be PNGs of one per
+//! output plus the checks table; pyarrow sees the units as schema and field
+//! metadata. Skipped, with the reason printed, only when the packages
+//! cannot be installed.
 
 use assert_cmd::Command;
 use std::path::{Path, PathBuf};
@@ -73,9 +75,38 @@ fn dashboard_draws_its_figures_from_the_parquet_files() {
         .args(["run", "--quiet", "--out"])
         .arg(&out)
         .arg(root().join("tests/data/checks-small.yaml"))
+        .arg(root().join("tests/data/hslm-sweep.yaml"))
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // Units as pyarrow users see them.
+    let check = r#"
+import json, sys
+import pyarrow.parquet as pq
+m = pq.read_schema(sys.argv[1] + "/checks-small/base/moments.parquet")
+units = json.loads(m.metadata[b"units"])
+assert units["mid1_acc"] == "m/s^2" and units["contact1"] == "N", units
+assert m.field("t").metadata[b"unit"] == b"s"
+assert m.field("mean").metadata[b"unit"] == b"per output"
+e = pq.read_table(sys.argv[1] + "/checks-small/base/epsd.parquet").schema
+assert e.field("f_hz").metadata[b"unit"] == b"Hz" and b"units" in e.metadata
+h = pq.read_schema(sys.argv[1] + "/hslm-sweep/speed=88/peaks.parquet")
+assert json.loads(h.metadata[b"units"])["mid_acc"] == "m/s^2"
+assert h.field("t_at_max").metadata[b"unit"] == b"s"
+print("units ok")
+"#;
+    let o = Process::new(&python)
+        .arg("-c")
+        .arg(check)
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success() && String::from_utf8_lossy(&o.stdout).contains("units ok"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let figs = tmp.path().join("figs");
     let o = Process::new(&python)
         .arg(root().join("examples/dashboard/dashboard.py"))
@@ -100,5 +131,15 @@ fn dashboard_draws_its_figures_from_the_parquet_files() {
         assert!(is_png(&p), "{} missing or not a PNG", p.display());
         assert!(printed.contains(&p.display().to_string()));
     }
-    assert_eq!(printed.lines().count(), 6, "{printed}");
+    // The deterministic study: one time history per output and case.
+    for case in ["speed=40", "speed=88", "speed=120"] {
+        for name in ["mid_disp", "mid_acc"] {
+            let p = figs
+                .join("hslm-sweep")
+                .join(case)
+                .join(format!("{name}.png"));
+            assert!(is_png(&p), "{} missing or not a PNG", p.display());
+        }
+    }
+    assert_eq!(printed.lines().count(), 6 + 24 * 2, "{printed}");
 }

@@ -4,8 +4,11 @@
 
 Draws, per study and case: μ(t) with μ ± κσ (and Monte Carlo mean and
 sample paths when present), σ(t), the EPSD time–frequency map on a log
-colour scale, and the checks table when the study has one. Headless
-(matplotlib's Agg backend); writes PNGs to FIGURE_DIR (default
+colour scale, and the checks table when the study has one; for a
+deterministic case (`moving_forces`, `track.profile`), each output's time
+history. Units come from the files' Arrow schema (each column's field
+metadata `unit`, and the schema metadata `units`: output → unit).
+Headless (matplotlib's Agg backend); writes PNGs to FIGURE_DIR (default
 OUTPUT_DIR/dashboard) and prints each path.
 """
 
@@ -19,12 +22,36 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import polars as pl  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
 
 def units_of(path: Path) -> dict:
-    meta = pl.read_parquet_metadata(path)
-    return json.loads(meta.get("units", "{}"))
+    """Output → SI unit, from the Arrow schema's metadata."""
+    meta = pq.read_schema(path).metadata or {}
+    return json.loads(meta.get(b"units", b"{}"))
+
+
+def history_figures(case_dir: Path, out_dir: Path, study: str) -> list[Path]:
+    written = []
+    history = pl.read_parquet(case_dir / "history.parquet")
+    units = units_of(case_dir / "history.parquet")
+    for output in history["output"].unique(maintain_order=True).to_list():
+        unit = units.get(output, "").replace("^2", "²")
+        h = history.filter(pl.col("output") == output).sort("t")
+        k = int(h["value"].abs().arg_max())
+        fig, ax = plt.subplots(figsize=(10, 4))
+        ax.plot(h["t"], h["value"], lw=1.0)
+        ax.plot(h["t"][k], h["value"][k], "ro", label=f"max |x| = {abs(h['value'][k]):.4g} {unit}")
+        ax.set(xlabel="t (s)", ylabel=f"{output} ({unit})", title=f"{study} / {case_dir.name}: {output}")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = out_dir / study / case_dir.name / f"{output}.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=80)
+        plt.close(fig)
+        written.append(path)
+    return written
 
 
 def case_figures(case_dir: Path, out_dir: Path, study: str) -> list[Path]:
@@ -104,7 +131,9 @@ def main() -> int:
         info = json.loads(manifest.read_text())
         study = info["study"]["name"]
         for case in info["cases"]:
-            for p in case_figures(manifest.parent / case["id"], out_dir, study):
+            case_dir = manifest.parent / case["id"]
+            draw = history_figures if (case_dir / "history.parquet").exists() else case_figures
+            for p in draw(case_dir, out_dir, study):
                 print(p)
     return 0
 

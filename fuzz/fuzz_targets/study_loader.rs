@@ -1,6 +1,6 @@
 //! Fuzzes the study loader: any bytes must give a study or an error, never a
 //! panic, a hang or unbounded memory. Run from the project root with
-//! `cargo fuzz run study_loader -- -max_total_time=60` (see README, "Fuzzing").
+//! `cargo fuzz run study_loader -- -max_total_time=60` (see docs/validation.md, "Fuzzing").
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

@@ -14,7 +14,7 @@ use super::vehicle::{VehicleError, vehicle};
 use crate::model::Vehicle;
 use crate::model::hslm::{HSLM_A, HslmTrain};
 use crate::study::keypath::{Seg, path};
-use crate::study::number::format_number as num;
+use crate::study::number::{format_number as num, round_sig};
 use crate::study::validate::Report;
 use crate::study::{DEFAULT_PROFILE_RUN_IN, MovingForces, StudyDoc, modes_file, profile_file};
 
@@ -31,7 +31,65 @@ pub fn rules(doc: &StudyDoc, report: &mut Report) {
         profile_coverage(doc, v, report);
         outputs(doc, v, report);
     }
+    let last_axle = match &doc.moving_forces {
+        Some(mf) => moving_force_length(mf),
+        None => vehicle.as_ref().map(train_length),
+    };
+    if let Some(last) = last_axle {
+        window_covers_the_crossing(doc, last, report);
+    }
     resolution::warnings(doc, report);
+}
+
+/// Distance from the first to the last wheelset of a built train, m.
+fn train_length(v: &Vehicle) -> f64 {
+    v.wheelsets.iter().map(|w| w.offset).fold(0.0, f64::max)
+}
+
+/// Distance from the first to the last axle of a moving-force train, m
+/// (none for an unknown HSLM name, which is an error of its own).
+fn moving_force_length(mf: &MovingForces) -> Option<f64> {
+    let offsets = match (&mf.hslm, &mf.axles) {
+        (Some(name), None) => HslmTrain::by_name(name)?.axle_offsets(),
+        (None, Some(axles)) => axles.iter().map(|a| a.offset).collect(),
+        _ => return None,
+    };
+    Some(offsets.into_iter().fold(0.0, f64::max))
+}
+
+/// Warns when the window ends while axles are still on the bridge: the
+/// leading axle enters at t = 0, the last leaves at (L + ℓ)/v (L the
+/// bridge's length, ℓ the train's from first to last axle), and whatever
+/// happens later (often the peak: the train's full load on the bridge, or
+/// the resonance built up by its last coaches) is not computed.
+fn window_covers_the_crossing(doc: &StudyDoc, train: f64, report: &mut Report) {
+    let bridge: f64 = doc.bridge.spans.iter().map(|s| s.length).sum();
+    let (v, end) = (doc.speed, doc.time.end);
+    if !(v.is_finite() && v > 0.0 && end.is_finite() && bridge.is_finite() && train.is_finite()) {
+        return;
+    }
+    let leaves = (bridge + train) / v;
+    // Windows ending within a step of the exit are the exit.
+    if end + doc.time.step.abs().max(1e-9 * leaves) < leaves {
+        report.warn(format!(
+            "the window ends at time.end = {} s, before the last axle leaves the bridge at \
+             t = {} s ((bridge {} m + train {} m first to last axle) / {} m/s); the \
+             response while the rest of the train is on the bridge, and its peak, may be \
+             missed; set time.end ≥ {} s to cover the whole crossing",
+            num(end),
+            num(round_sig(leaves)),
+            num(bridge),
+            num(round_sig(train)),
+            num(v),
+            num(round_up(leaves)),
+        ));
+    }
+}
+
+/// `x` rounded up to three significant figures (a window that surely covers it).
+fn round_up(x: f64) -> f64 {
+    let scale = 10f64.powi(2 - x.abs().log10().floor() as i32);
+    (x * scale).ceil() / scale
 }
 
 /// A modes file's shapes must fit the spans' supports (the column count is
@@ -209,6 +267,31 @@ mod tests {
     }
 
     #[test]
+    fn a_window_shorter_than_the_crossing_is_warned_about() {
+        let mut doc = moving_force_doc();
+        let bridge: f64 = doc.bridge.spans.iter().map(|s| s.length).sum();
+        let train = moving_force_length(doc.moving_forces.as_ref().unwrap()).unwrap();
+        let leaves = (bridge + train) / doc.speed;
+        doc.time.end = 0.66 * leaves;
+        let w = check(&doc).warnings;
+        let text = format!("t = {} s", num(round_sig(leaves)));
+        assert!(
+            w.iter()
+                .any(|w| w.contains(&text) && w.contains("time.end")),
+            "{w:?}"
+        );
+        doc.time.end = leaves;
+        assert!(!check(&doc).warnings.iter().any(|w| w.contains("last axle")));
+    }
+
+    #[test]
+    fn round_up_keeps_three_figures_and_never_rounds_down() {
+        assert_eq!(round_up(5.3712), 5.38);
+        assert_eq!(round_up(123.01), 124.0);
+        assert_eq!(round_up(0.5), 0.5);
+    }
+
+    #[test]
     fn the_tiny_study_is_valid_and_quiet() {
         let report = check(&tiny_doc());
         assert_eq!(report, Report::default());
@@ -281,7 +364,11 @@ mod tests {
         let mut doc = tiny_doc();
         doc.bridge.spans.push(doc.bridge.spans[0].clone());
         doc.frequency.as_mut().unwrap().points = 100;
-        let w = check(&doc).warnings;
+        let w: Vec<String> = check(&doc)
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("too coarse"))
+            .collect();
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].contains("spans 1, 2"));
     }

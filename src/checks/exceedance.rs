@@ -53,7 +53,7 @@ pub fn crossing_rate(b: f64, b_dot: f64, sigma: f64, sigma_v: f64, rho: f64) -> 
 /// unmodified, not Vanmarcke's empirical `q^1.2`: on the paper case the
 /// latter under-estimates the deck's probability against Monte Carlo (0.109
 /// against 0.133 at 3 m/s²), the former errs on the safe side (0.182); see
-/// the README. Capped at 1: at low levels the ratio exceeds 1, where it no
+/// docs/validation.md. Capped at 1: at low levels the ratio exceeds 1, where it no
 /// longer describes clumping.
 pub fn vanmarcke_factor(r: f64, q: f64, pair: bool) -> f64 {
     if r <= 0.0 {

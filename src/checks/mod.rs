@@ -197,16 +197,7 @@ pub fn requested(doc: &StudyDoc) -> Vec<(Kind, f64, Vec<usize>)> {
 }
 
 fn rows_of(t: &ReadTable, output: &str) -> Vec<usize> {
-    t.strings
-        .get("output")
-        .map(|o| {
-            o.iter()
-                .enumerate()
-                .filter(|(_, n)| *n == output)
-                .map(|(i, _)| i)
-                .collect()
-        })
-        .unwrap_or_default()
+    t.rows_of(output)
 }
 
 fn col<'a>(t: &'a ReadTable, name: &str, path: &Path) -> Result<&'a [f64]> {

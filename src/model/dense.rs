@@ -1,4 +1,4 @@
-//! The coupled operator as dense matrices `M`, `C(t)`, `K(t)` (README,
+//! The coupled operator as dense matrices `M`, `C(t)`, `K(t)` (docs/physics.md,
 //! "Physics in brief"). Used where matrices are the natural form:
 //! the LTI solves (initial state, tests) and the perturbation's time averages.
 //! Built from `Ψ_i` directly, independently of the lane kernel in

@@ -1,4 +1,4 @@
-//! The coupled train–bridge model (README, "Physics in brief"):
+//! The coupled train–bridge model (docs/physics.md, "Physics in brief"):
 //!
 //! ```text
 //! M ü + C(t) u̇ + K(t) u = Σ_i Ψ_i (k_c r_i + c_c ṙ_i) + Σ_i [0 ; g_i P_i]

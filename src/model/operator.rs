@@ -175,7 +175,7 @@ impl System {
     /// `side` (the midpoint of the integration step that uses `cfg`, or just
     /// after `t` for an output): at a support crossing, each step then sees
     /// the coefficients of its own side, and outputs report the right limit
-    /// (README, "Physics in brief").
+    /// (docs/physics.md, "Physics in brief").
     pub fn configure(&self, t: f64, side: f64, cfg: &mut Configuration) {
         for (i, w) in cfg.wheels.iter_mut().enumerate() {
             w.span = self.bridge.span_at(self.wheel_position(i, side));

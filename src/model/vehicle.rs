@@ -116,7 +116,7 @@ pub struct ArticulatedParams {
     pub half_axle_distance: f64,
 }
 
-/// DOF names of the four-axle vehicle in the model's order (README).
+/// DOF names of the four-axle vehicle in the model's order (docs/study-format.md).
 pub const FOUR_AXLE_DOFS: [&str; 10] = [
     "body.bounce",
     "body.pitch",

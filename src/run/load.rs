@@ -63,6 +63,8 @@ pub struct Validated {
     pub cases: usize,
     /// The study's, its cases' and their models' warnings, sorted, each once.
     pub warnings: Vec<String>,
+    /// The defaults applied to keys the file does not give (`key = value (what)`).
+    pub defaults: Vec<String>,
 }
 
 /// Loads every study and resolves its spectral cases' models (which warn
@@ -91,6 +93,7 @@ pub fn validate(paths: &[PathBuf], yes: bool) -> Result<Vec<Validated>> {
                 name: s.doc.name.clone(),
                 cases: cases.len(),
                 warnings,
+                defaults: crate::study::defaults::applied(&s.doc, &s.source),
             }
         })
         .collect())
@@ -107,6 +110,10 @@ impl fmt::Display for Validated {
             if self.cases == 1 { "" } else { "s" },
             self.warnings.len(),
             if self.warnings.len() == 1 { "" } else { "s" }
-        )
+        )?;
+        for d in &self.defaults {
+            write!(f, "\n  default: {d}")?;
+        }
+        Ok(())
     }
 }

@@ -280,7 +280,7 @@ fn damage_columns(cp: &CasePlan, output: &str, damage: &[f64]) -> Vec<(String, C
     columns
 }
 
-/// `mc.parquet`: `output, t, mean, sd` as README describes, plus `outside`,
+/// `mc.parquet`: `output, t, mean, sd` as docs/outputs.md describes, plus `outside`,
 /// the fraction of samples outside the spectral `μ ± κσ` at that time, and
 /// `sd_rate`, the standard deviation of the samples' time derivative.
 fn mc_table(cp: &CasePlan, r: &ResolvedCase, names: &[String], c: &Combined) -> Table {

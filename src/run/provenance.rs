@@ -119,5 +119,6 @@ pub fn case_info(
             .collect(),
         files: outcome.files,
         jobs,
+        model: Some(crate::overview::overview(&cp.model, cp.case.doc.time.end)),
     }
 }

@@ -1,4 +1,4 @@
-//! The exact time-dependent FRF (paper Eqs. 13, 36; README, "Physics in brief").
+//! The exact time-dependent FRF (paper Eqs. 13, 36; docs/physics.md, "Physics in brief").
 //!
 //! For a track wave `r(x) = e^{jΩx}`, `Ω = ω/v`, the response is
 //! `y(ω,t) = H(jω,t)·e^{jωt}`, the solution of the coupled equations with

@@ -1,5 +1,5 @@
 //! The stationary state of the vehicle on rigid track: the initial condition
-//! of every FRF solve (README, "Physics in brief").
+//! of every FRF solve (docs/physics.md, "Physics in brief").
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;

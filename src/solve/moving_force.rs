@@ -3,7 +3,7 @@
 //! HSLM trains ([`crate::model::hslm`]).
 //!
 //! Axle `k` carries the constant downward force `P_k` at `x_k(t) = v·t − e_k`.
-//! The modal equations are uncoupled (README, "Physics in brief"):
+//! The modal equations are uncoupled (docs/physics.md, "Physics in brief"):
 //! `m_j q̈_j + c_j q̇_j + k_j q_j = Σ_k P_k φ_j(x_k(t))`. For mode `(n, s)` every
 //! axle on span `s` forces it at the same frequency `ω_f = nπv/l_s`, so between
 //! two events (an axle entering or leaving the span) the force is

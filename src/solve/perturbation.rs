@@ -1,5 +1,5 @@
 //! The perturbation series of the time-dependent FRF (paper Eqs. 15–18), in
-//! the y-form of README\'s "Perturbation method":
+//! the y-form of docs/physics.md's "Perturbation method":
 //!
 //! ```text
 //! M ÿ_0 + C̄ ẏ_0 + K̄ y_0 = F(ω,t)                         (full initial state)

@@ -3,7 +3,7 @@
 //! Outputs are reported on `t_n = n·Δt`. Each output interval is cut into
 //! equal substeps, and any support crossing `(X_s + e_i)/v` inside an
 //! interval becomes a node of its own, so that no step straddles the jump in
-//! `φ'` (README, "Physics in brief"): RK4 keeps its fourth order.
+//! `φ'` (docs/physics.md, "Physics in brief"): RK4 keeps its fourth order.
 
 /// The output time grid `t_n = n·step`, `n = 0 … steps`.
 #[derive(Debug, Clone, Copy, PartialEq)]

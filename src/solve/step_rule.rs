@@ -6,7 +6,7 @@
 //! window. The internal step `h` keeps `ω_max·h ≤ θ`; `θ = 0.5` gives about
 //! 30 RK4 steps per period of the fastest mode, where RK4's relative phase
 //! and amplitude errors per period are below `1e-4`, and halving `h` changes
-//! σ by far less than 0.1 % (tested in `tests` and reported in the README).
+//! σ by far less than 0.1 % (tested in `tests` and reported in docs/validation.md).
 //!
 //! `|λ|` is not computed but bounded from above, which keeps RK4 at least as
 //! accurate as the rule asks and costs a pass over the operator's entries

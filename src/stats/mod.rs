@@ -1,4 +1,4 @@
-//! From FRF amplitudes to statistics (README, "Physics in brief"): the frequency grid and its trapezoid weights, the one-sided
+//! From FRF amplitudes to statistics (docs/physics.md, "Physics in brief"): the frequency grid and its trapezoid weights, the one-sided
 //! per-Hz EPSD `S_o(f,t) = 2π·|o(ω,t)|²·S_t(ω)`, the variance
 //! `σ²(t) = ∫ S_o df`, the moments of the time derivative ([`rate`]), bounds
 //! `μ ± κσ`, the perturbation convergence report, and the Monte Carlo

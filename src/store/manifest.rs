@@ -1,5 +1,5 @@
-//! `manifest.json`: the provenance of a study's results (README, "What the
-//! outputs hold"): the study file and its SHA-256, every case's resolved
+//! `manifest.json`: the provenance of a study's results (docs/outputs.md,
+//! "`manifest.json`"): the study file and its SHA-256, every case's resolved
 //! parameters, the program version and build commit, the solver with its
 //! convergence figures, thread count, start and end times, per-job timings,
 //! and every file written with its SHA-256 and row count.
@@ -124,6 +124,10 @@ pub struct CaseInfo {
     pub warnings: Vec<String>,
     pub files: Vec<FileInfo>,
     pub jobs: Vec<JobInfo>,
+    /// What the model is (`vbi-study model`): modes, loads, crossing,
+    /// resonance speeds, internal step. Absent in manifests of older runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<crate::overview::Overview>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -226,6 +230,7 @@ mod tests {
                     seconds: 0.5,
                     status: JobStatus::Computed,
                 }],
+                model: None,
             }],
         };
         let json = m.to_json();

@@ -1,7 +1,10 @@
-//! Tidy Parquet tables (README, "What the outputs hold"): long
+//! Tidy Parquet tables (docs/outputs.md): long
 //! format, `output` and `case` dictionary-encoded strings, every value
 //! column Float64 without dictionary, zstd set explicitly (the crate's
-//! default is no compression), units and provenance in key-value metadata.
+//! default is no compression), units and provenance in key-value metadata,
+//! repeated as the Arrow schema's metadata, and each column's unit as its
+//! field metadata `unit` (what pyarrow and polars show: `schema.metadata`,
+//! `schema.field("t").metadata`).
 //! Nothing time-dependent goes into a file, so a resumed run writes the
 //! same bytes as an uninterrupted one.
 
@@ -123,7 +126,7 @@ impl Table {
     }
 
     /// The Arrow schema and arrays of the table, and the writer properties
-    /// of the result files (README).
+    /// of the result files (docs/outputs.md).
     fn into_arrow(
         self,
         max_rows: Option<usize>,
@@ -140,15 +143,32 @@ impl Table {
             .filter(|c| matches!(c.1, Column::Dictionary { .. }))
             .map(|c| c.0.clone())
             .collect();
+        let output_units: std::collections::BTreeMap<String, String> = self
+            .metadata
+            .iter()
+            .find(|(k, _)| k == "units")
+            .and_then(|(_, v)| serde_json::from_str(v).ok())
+            .unwrap_or_default();
         let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = self
             .columns
             .into_iter()
             .map(|(name, col)| {
                 let (ty, arr) = col.into_arrow();
-                (Field::new(name, ty, false), arr)
+                let mut field = Field::new(name.as_str(), ty, false);
+                if let Some(u) = column_unit(&name, &output_units) {
+                    field = field
+                        .with_metadata(std::collections::HashMap::from([("unit".to_string(), u)]));
+                }
+                (field, arr)
             })
             .unzip();
-        let schema = Arc::new(Schema::new(fields));
+        let schema = Arc::new(Schema::new_with_metadata(
+            fields,
+            self.metadata
+                .iter()
+                .cloned()
+                .collect::<std::collections::HashMap<_, _>>(),
+        ));
         // Checks the arrays against the schema.
         RecordBatch::try_new(schema.clone(), arrays.clone())
             .map_err(|e| Error::Parquet(e.to_string()))?;
@@ -174,6 +194,47 @@ impl Table {
     }
 }
 
+/// What a column's field metadata `unit` says: fixed for times,
+/// frequencies and speeds; the outputs' unit for value columns when every
+/// output has the same one (squared per hertz for the EPSD, per second for
+/// `sd_rate`), else `per output` (the schema metadata `units` maps each
+/// output to its unit); `1` for dimensionless columns; none for keys.
+pub fn column_unit(
+    column: &str,
+    output_units: &std::collections::BTreeMap<String, String>,
+) -> Option<String> {
+    let common = || {
+        let mut u = output_units.values();
+        let first = u.next()?;
+        u.all(|x| x == first).then(|| first.clone())
+    };
+    let derived = |f: &dyn Fn(&str) -> String| {
+        Some(match common() {
+            Some(u) => f(&u),
+            None => "per output".to_string(),
+        })
+    };
+    match column {
+        "t" | "t_at_max" | "t_worst" | "t_peak" | "t_peak_sd" | "t_peak_mean" => Some("s".into()),
+        "f_hz" => Some("Hz".into()),
+        "speed" => Some("m/s".into()),
+        "mean" | "sd" | "lower" | "upper" | "value" | "max_abs" | "max" | "min" | "peak"
+        | "peak_sd" | "peak_mean" => derived(&|u| u.to_string()),
+        "sd_rate" => derived(&|u| format!("{u}/s")),
+        "epsd" => derived(&|u| {
+            if u.contains('/') {
+                format!("({u})^2/Hz")
+            } else {
+                format!("{u}^2/Hz")
+            }
+        }),
+        "corr_rate" | "bandwidth" | "outside" | "damage" | "p_exceed" | "margin" => {
+            Some("1".into())
+        }
+        _ => None,
+    }
+}
+
 fn perr(e: parquet::errors::ParquetError) -> Error {
     Error::Parquet(e.to_string())
 }
@@ -196,6 +257,22 @@ pub struct ReadTable {
     pub floats: std::collections::HashMap<String, Vec<f64>>,
     pub strings: std::collections::HashMap<String, Vec<String>>,
     pub metadata: std::collections::HashMap<String, String>,
+}
+
+impl ReadTable {
+    /// Rows of `output` (contiguous in our files, but not assumed).
+    pub fn rows_of(&self, output: &str) -> Vec<usize> {
+        self.strings
+            .get("output")
+            .map(|o| {
+                o.iter()
+                    .enumerate()
+                    .filter(|(_, n)| *n == output)
+                    .map(|(i, _)| i)
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
 }
 
 /// Reads a whole (small) Parquet file.
@@ -313,5 +390,52 @@ mod tests {
         assert_eq!(back.strings["output"][7], "mid1_disp");
         assert_eq!(back.metadata["units"], "{\"t\":\"s\"}");
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Units reach Arrow readers as schema metadata and per field.
+    #[test]
+    fn units_are_schema_and_field_metadata() {
+        use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+        let mut t = table(100);
+        t.metadata = vec![(
+            "units".into(),
+            r#"{"body_acc":"m/s^2","mid1_disp":"m"}"#.into(),
+        )];
+        t.columns
+            .push(("mean".into(), Column::Float64(vec![0.0; 100])));
+        let path = std::env::temp_dir().join(format!("vbi-units-{}.parquet", std::process::id()));
+        std::fs::write(&path, t.to_parquet().expect("encoded")).expect("written");
+        let file = std::fs::File::open(&path).expect("opened");
+        let b = ParquetRecordBatchReaderBuilder::try_new(file).expect("readable");
+        std::fs::remove_file(&path).ok();
+        let schema = b.schema();
+        assert_eq!(
+            schema.metadata()["units"],
+            r#"{"body_acc":"m/s^2","mid1_disp":"m"}"#
+        );
+        let unit = |c: &str| {
+            schema
+                .field_with_name(c)
+                .unwrap()
+                .metadata()
+                .get("unit")
+                .cloned()
+        };
+        assert_eq!(unit("t").as_deref(), Some("s"));
+        assert_eq!(unit("mean").as_deref(), Some("per output"));
+        assert_eq!(unit("output"), None);
+    }
+
+    #[test]
+    fn a_common_unit_is_the_value_columns_unit() {
+        let one: std::collections::BTreeMap<String, String> =
+            [("a".to_string(), "m/s^2".to_string())].into();
+        assert_eq!(column_unit("sd", &one).as_deref(), Some("m/s^2"));
+        assert_eq!(column_unit("epsd", &one).as_deref(), Some("(m/s^2)^2/Hz"));
+        assert_eq!(column_unit("sd_rate", &one).as_deref(), Some("m/s^2/s"));
+        let m: std::collections::BTreeMap<String, String> =
+            [("a".to_string(), "m".to_string())].into();
+        assert_eq!(column_unit("epsd", &m).as_deref(), Some("m^2/Hz"));
+        assert_eq!(column_unit("f_hz", &m).as_deref(), Some("Hz"));
     }
 }

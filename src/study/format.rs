@@ -468,7 +468,7 @@ impl fmt::Display for TrackClass {
     }
 }
 
-/// Irregularity spectrum families (formulas, units and sources in README.md).
+/// Irregularity spectrum families (formulas, units and sources in docs/physics.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Spectrum {
@@ -1075,10 +1075,135 @@ impl<'de> Visitor<'de> for SweepVisitor {
                     "duplicate sweep key `{key}`"
                 )));
             }
-            let values = map.next_value()?;
+            let SweepValues(values) = map.next_value()?;
             pairs.push((key, values));
         }
         Ok(Sweep(pairs))
+    }
+}
+
+/// The values of one swept key: a list, or a range
+/// `{from, to, step}` / `{from, to, count}` expanded into its list.
+struct SweepValues(Vec<serde_json::Value>);
+
+/// A sweep range as written.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepRange {
+    from: f64,
+    to: f64,
+    #[serde(default)]
+    step: Option<f64>,
+    #[serde(default)]
+    count: Option<u64>,
+}
+
+/// The most values one range may give (a range is expanded before the
+/// sweep's case count is checked, so its size is bounded here).
+pub const MAX_RANGE_VALUES: u64 = 1_000_000;
+
+impl SweepRange {
+    /// The range's values, each rounded so that it prints as the decimal
+    /// a person would write (`40 + 3·0.1` is `40.3`, not `40.300000000000004`).
+    fn values(&self) -> Result<Vec<f64>, String> {
+        let (from, to) = (self.from, self.to);
+        if !from.is_finite() || !to.is_finite() {
+            return Err("a range's `from` and `to` must be finite numbers".into());
+        }
+        match (self.step, self.count) {
+            (Some(step), None) => {
+                if !step.is_finite() || step == 0.0 || (to - from) * step < 0.0 {
+                    return Err(format!(
+                        "a range from {} to {} needs a step of that sign, not {}",
+                        crate::study::format_number(from),
+                        crate::study::format_number(to),
+                        crate::study::format_number(step)
+                    ));
+                }
+                let span = (to - from) / step;
+                let n = (span + 1e-9 * span.abs().max(1.0)).floor() + 1.0;
+                if n > MAX_RANGE_VALUES as f64 {
+                    return Err(format!(
+                        "the range gives {n:.0} values; at most {MAX_RANGE_VALUES} (a larger step, or fewer values)"
+                    ));
+                }
+                let d = decimals(from).max(decimals(step));
+                Ok((0..n as u64)
+                    .map(|i| round_decimals(from + i as f64 * step, d))
+                    .collect())
+            }
+            (None, Some(count)) => {
+                if count == 0 || count > MAX_RANGE_VALUES || (count == 1 && from != to) {
+                    return Err(format!(
+                        "`count` must be 2 to {MAX_RANGE_VALUES} (or 1 when from = to), got {count}"
+                    ));
+                }
+                if count == 1 {
+                    return Ok(vec![from]);
+                }
+                let h = (to - from) / (count - 1) as f64;
+                Ok((0..count)
+                    .map(|i| {
+                        let v = if i == count - 1 {
+                            to
+                        } else {
+                            from + i as f64 * h
+                        };
+                        round_significant(v)
+                    })
+                    .collect())
+            }
+            _ => Err("a range gives exactly one of `step` and `count`".into()),
+        }
+    }
+}
+
+/// Decimal places of `x`'s shortest form (`0.25` → 2; `1e-3` → 3).
+fn decimals(x: f64) -> i32 {
+    let s = format!("{:e}", x.abs());
+    let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+    let digits = mantissa.split_once('.').map_or(0, |(_, f)| f.len() as i32);
+    (digits - exp.parse::<i32>().unwrap_or(0)).clamp(0, 15)
+}
+
+fn round_decimals(x: f64, d: i32) -> f64 {
+    format!("{x:.*}", d as usize).parse().unwrap_or(x)
+}
+
+/// `x` to 12 significant figures (below the step's size, above its noise).
+fn round_significant(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
+impl<'de> Deserialize<'de> for SweepValues {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SweepValues;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "a list of values (e.g. `[40, 60]`) or a range `{from: 40, to: 100, step: 10}` \
+                     or `{from: 40, to: 100, count: 7}`",
+                )
+            }
+
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<SweepValues, A::Error> {
+                Vec::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(SweepValues)
+            }
+
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SweepValues, A::Error> {
+                let r = SweepRange::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                let values = r.values().map_err(serde::de::Error::custom)?;
+                Ok(SweepValues(
+                    values.into_iter().map(serde_json::Value::from).collect(),
+                ))
+            }
+        }
+        deserializer.deserialize_any(V)
     }
 }
 
@@ -1089,13 +1214,29 @@ impl JsonSchema for Sweep {
 
     fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
         json_schema!({
-            "description": "Dotted key path into this file (e.g. `speed`, `track.class`, `bridge.spans[0].length`) → non-empty list of values (numbers, strings or booleans). `name` and `sweep` cannot be swept. Cases are the cartesian product, first key outermost.",
+            "description": "Dotted key path into this file (e.g. `speed`, `track.class`, `bridge.spans[0].length`) → non-empty list of values (numbers, strings or booleans), or a numeric range `{from, to, step}` (from, from + step, … up to to) or `{from, to, count}` (count evenly spaced values, both ends included). `name` and `sweep` cannot be swept. Cases are the cartesian product, first key outermost.",
             "type": "object",
             "propertyNames": {"not": {"enum": ["name", "sweep"]}},
             "additionalProperties": {
-                "type": "array",
-                "minItems": 1,
-                "items": {"type": ["number", "string", "boolean"]}
+                "oneOf": [
+                    {
+                        "type": "array",
+                        "minItems": 1,
+                        "items": {"type": ["number", "string", "boolean"]}
+                    },
+                    {
+                        "type": "object",
+                        "properties": {
+                            "from": {"type": "number", "description": "First value."},
+                            "to": {"type": "number", "description": "Last value (included when the steps reach it)."},
+                            "step": {"type": "number", "description": "Spacing, of the sign of to − from."},
+                            "count": {"type": "integer", "minimum": 1, "description": "Number of evenly spaced values, both ends included."}
+                        },
+                        "required": ["from", "to"],
+                        "oneOf": [{"required": ["step"]}, {"required": ["count"]}],
+                        "additionalProperties": false
+                    }
+                ]
             }
         })
     }
@@ -1150,6 +1291,48 @@ mod tests {
         );
         let missing = output("{name: m, dof: body.pitch}");
         assert!(missing.target().unwrap_err().contains("needs a `quantity`"));
+    }
+
+    fn swept(yaml: &str) -> Result<Vec<serde_json::Value>, String> {
+        serde_saphyr::from_str::<Sweep>(yaml)
+            .map(|s| s.0.into_iter().next().unwrap().1)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn ranges_expand_to_the_lists_a_person_would_write() {
+        let list = swept("speed: [40, 50, 60, 70, 80, 90, 100]").unwrap();
+        let by_step = swept("speed: {from: 40, to: 100, step: 10}").unwrap();
+        let by_count = swept("speed: {from: 40, to: 100, count: 7}").unwrap();
+        let f = |v: &[serde_json::Value]| v.iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>();
+        assert_eq!(f(&by_step), f(&list));
+        assert_eq!(f(&by_count), f(&list));
+        // Exact decimals, never 40.300000000000004.
+        let v = f(&swept("v: {from: 40, to: 41, step: 0.1}").unwrap());
+        assert_eq!(v.len(), 11);
+        assert_eq!(v[3], 40.3);
+        assert_eq!(v[10], 41.0);
+        let v = f(&swept("v: {from: 0.6, to: 0.9, count: 4}").unwrap());
+        assert_eq!(v, [0.6, 0.7, 0.8, 0.9]);
+        let v = f(&swept("v: {from: 100, to: 40, step: -30}").unwrap());
+        assert_eq!(v, [100.0, 70.0, 40.0]);
+    }
+
+    #[test]
+    fn bad_ranges_say_what_is_valid() {
+        for (yaml, says) in [
+            ("v: {from: 1, to: 2, step: 0}", "needs a step of that sign"),
+            ("v: {from: 1, to: 2, step: -1}", "needs a step of that sign"),
+            ("v: {from: 1, to: 2}", "exactly one of `step` and `count`"),
+            ("v: {from: 1, to: 2, step: 1, count: 2}", "exactly one of"),
+            ("v: {from: 1, to: 2, count: 0}", "`count` must be 2 to"),
+            ("v: {from: 0, to: 1, step: 1e-9}", "at most 1000000"),
+            ("v: {from: 1, to: 2, by: 1}", "by"),
+            ("v: 3", "a list of values"),
+        ] {
+            let e = swept(yaml).unwrap_err();
+            assert!(e.contains(says), "{yaml}: {e}");
+        }
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //!
 //! * [`format`](mod@format) — the serde + JSON-Schema types, exactly the keys
 //!   of a study file (the committed `schemas/study.schema.json` is generated
-//!   from them; the README explains each block).
+//!   from them; docs/study-format.md explains each block).
 //! * [`load()`] — size limit, YAML parsing with budgets (`yaml.rs`, `parse.rs`),
 //!   the files a study names, validation; every error names file, key path,
 //!   line and column ([`StudyError`], located by `locate.rs` and `diagnose.rs`).
@@ -23,6 +23,7 @@
 //! the committed schema under `CARGO_MANIFEST_DIR`; the file-based tests of
 //! shipped and bad studies go through the full loading step, in `case`.
 
+pub mod defaults;
 mod diagnose;
 pub mod error;
 mod file_cache;

@@ -1,4 +1,4 @@
-//! The US FRA vertical profile spectrum (paper Eq. 31; README, "Track spectra"):
+//! The US FRA vertical profile spectrum (paper Eq. 31; docs/physics.md, "Track spectra"):
 //!
 //! `S_r(Ω) = k·A_r·Ω_c² / (Ω²(Ω² + Ω_c²))`, one-sided in `Ω` (rad/m), m²/(rad/m).
 //!

@@ -1,5 +1,5 @@
 //! A measured vertical track profile `r(x)` (m, downward positive as in the
-//! README, "Deterministic studies"): tabulated points interpolated by a C¹ cubic Hermite
+//! docs/study-format.md, "Deterministic studies"): tabulated points interpolated by a C¹ cubic Hermite
 //! spline, so that the contact's rate `v·r'(x)` is continuous.
 
 /// A profile tabulated at strictly increasing `x`.

@@ -1,4 +1,4 @@
-//! Track irregularity samples for Monte Carlo (README, "Monte Carlo
+//! Track irregularity samples for Monte Carlo (docs/validation.md, "Monte Carlo
 //! validation"): `r(x) = Σ_k sqrt(2 S_r(Ω_k) ΔΩ) cos(Ω_k x + ϕ_k)` with `K`
 //! equal bands `ΔΩ` over the study's band, `Ω_k` their midpoints and `ϕ_k`
 //! uniform on `[0, 2π)`.

@@ -5,7 +5,7 @@
 //! `k`). FRF results are stored against [`TrackSpectrum::unit_shape`] and
 //! rescaled, so a change of class or safety factor needs no new solve; two
 //! spectra share FRF results exactly when their [`TrackSpectrum::shape_key`]s
-//! are equal. All are one-sided in `Ω` (rad/m), m²/(rad/m) (README, "Track spectra").
+//! are equal. All are one-sided in `Ω` (rad/m), m²/(rad/m) (docs/physics.md, "Track spectra").
 
 use super::fra::FraSpectrum;
 use super::german::GermanSpectrum;
