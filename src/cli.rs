@@ -63,6 +63,15 @@ pub enum Command {
         #[arg(default_value = "outputs")]
         dir: PathBuf,
     },
+    /// Remove the job records (in `DIR/.vbi/jobs`) that no study's manifest in DIR uses.
+    Clean {
+        /// The output folder of earlier runs.
+        #[arg(default_value = "outputs")]
+        dir: PathBuf,
+        /// Only say what would be removed.
+        #[arg(long)]
+        dry_run: bool,
+    },
     /// Check spectral σ and μ against the Monte Carlo runs of the same cases.
     Compare {
         /// The output folder of earlier runs (cases with a `monte_carlo` block).
@@ -222,6 +231,26 @@ pub fn run(cli: Cli) -> Result<()> {
             yes,
         } => cmd_model(&studies, &case, all, yes),
         Command::Status { dir } => store::status::show(&dir),
+        Command::Clean { dir, dry_run } => {
+            let c = store::clean::clean(&dir, dry_run)?;
+            println!(
+                "{} {} job record(s) that no study in {} uses ({}); kept {} in use{}",
+                if dry_run { "would remove" } else { "removed" },
+                c.removed,
+                dir.display(),
+                store::clean::size_text(c.bytes),
+                c.referenced,
+                if c.newer > 0 {
+                    format!(
+                        " and {} newer than the last results (a run in progress or a sharded run not merged yet)",
+                        c.newer
+                    )
+                } else {
+                    String::new()
+                }
+            );
+            Ok(())
+        }
         Command::Compare { dir, times } => compare::compare_dir(&dir, times),
         Command::Plot {
             dir,

@@ -119,7 +119,7 @@ pub fn suspension_modes(v: &Vehicle) -> Vec<VehicleMode> {
     let mut modes: Vec<(f64, String)> = (0..n)
         .map(|m| {
             let f = eig.eigenvalues[m].max(0.0).sqrt() / (2.0 * PI);
-            // The mass-normalised vector's squares are the energy shares.
+            // y = M^{1/2}φ: its squares are the DOFs' shares of the modal mass.
             let dom = (0..n)
                 .max_by(|&i, &j| {
                     eig.eigenvectors[(i, m)]
@@ -159,8 +159,8 @@ pub fn suspension_modes(v: &Vehicle) -> Vec<VehicleMode> {
 
 /// The spacings that repeat along the train: distances at which many axle
 /// pairs stand apart (at least two pairs, and a quarter of the axles),
-/// most pairs first, leaving out twice or three times a spacing already
-/// listed (their first three sub-harmonics repeat its speeds); at most four.
+/// most pairs first, leaving out multiples of a spacing with more pairs
+/// (the same pattern again, whose speeds it adds nothing to); at most four.
 pub fn regular_spacings(offsets: &[f64]) -> Vec<(String, f64)> {
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(1.0);
     let mut counted: Vec<(f64, usize)> = Vec::new();
@@ -179,17 +179,19 @@ pub fn regular_spacings(offsets: &[f64]) -> Vec<(String, f64)> {
     let least = 2.max(offsets.len().div_ceil(4));
     counted.retain(|c| c.1 >= least);
     counted.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.total_cmp(&b.0)));
-    let mut out: Vec<(String, f64)> = Vec::new();
+    let mut out: Vec<(String, f64, usize)> = Vec::new();
     for (d, n) in counted {
-        let multiple = out.iter().any(|(_, k)| {
+        // A multiple of a spacing with more pairs is that pattern seen
+        // again, not a pattern of its own (18 m coaches give 72 m pairs).
+        let multiple = out.iter().any(|&(_, k, m)| {
             let r = d / k;
-            r > 1.5 && r < 3.5 && close(r, r.round())
+            m > n && r > 1.5 && close(r, r.round())
         });
         if !multiple && out.len() < 4 {
-            out.push((format!("{n} axle pairs this far apart"), d));
+            out.push((format!("{n} axle pairs this far apart"), d, n));
         }
     }
-    out
+    out.into_iter().map(|(s, d, _)| (s, d)).collect()
 }
 
 fn resonances(f1: f64, offsets: &[f64]) -> Vec<Resonance> {
@@ -548,5 +550,17 @@ mod tests {
             .map(|x| x.1)
             .collect();
         assert!(d.iter().any(|x| (x - 25.0).abs() < 1e-9), "{d:?}");
+        assert!(
+            !d.iter().any(|x| (x - 100.0).abs() < 1e-9),
+            "a multiple of D: {d:?}"
+        );
+        // HSLM-A1 (D = 18 m, d = 2 m): no 72 m or 90 m.
+        let a1 = crate::model::hslm::HslmTrain::by_name("A1").unwrap();
+        let d: Vec<f64> = regular_spacings(&a1.axle_offsets())
+            .into_iter()
+            .map(|x| x.1)
+            .collect();
+        assert!(d.contains(&18.0) && d.contains(&2.0), "{d:?}");
+        assert!(d.iter().all(|x| *x < 36.0), "{d:?}");
     }
 }

@@ -64,17 +64,18 @@ fn unit_text(u: &str) -> String {
     }
 }
 
-/// The checks table of a case, from its `checks.parquet`.
-fn checks_table(study_dir: &Path, case: &str, out: &mut String) -> Result<()> {
+const CHECKS_HEAD: &str = "<table><tr><th class=l>case</th><th class=l>check</th><th class=l>output</th><th>limit</th><th>worst μ+κσ, or the index</th><th>at t (s)</th><th>margin</th><th>verdict</th><th>P(exceed in window), or the class</th><th>Monte Carlo P [99 %], or damage per passage</th></tr>\n";
+
+/// The rows of a case's checks, from its `checks.parquet`; whether it has any.
+fn checks_rows(study_dir: &Path, case: &str, out: &mut String) -> Result<bool> {
     let path = study_dir.join(case).join("checks.parquet");
     if !path.is_file() {
-        return Ok(());
+        return Ok(false);
     }
     let t = parquet::read(&path)?;
     let n = t.strings.get("check").map_or(0, |v| v.len());
     let s = |c: &str, i: usize| t.strings.get(c).map_or(String::new(), |v| v[i].clone());
     let f = |c: &str, i: usize| t.floats.get(c).map_or(f64::NAN, |v| v[i]);
-    out.push_str("<table><tr><th class=l>check</th><th class=l>output</th><th>limit</th><th>worst μ+κσ, or the index</th><th>at t (s)</th><th>margin</th><th>verdict</th><th>P(exceed in window), or the class</th><th>Monte Carlo P [99 %], or damage per passage</th></tr>\n");
     for i in 0..n {
         let (worst, limit) = (f("worst", i), f("limit", i));
         let pass = worst <= limit;
@@ -117,7 +118,8 @@ fn checks_table(study_dir: &Path, case: &str, out: &mut String) -> Result<()> {
         };
         let _ = writeln!(
             out,
-            "<tr><td class=l>{}</td><td class=l>{}</td><td>{} {}</td><td>{}</td><td>{}</td><td>{}</td><td class={}>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td class=l>{}</td><td class=l>{}</td><td class=l>{}</td><td>{} {}</td><td>{}</td><td>{}</td><td>{}</td><td class={}>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(case),
             esc(&s("check", i)),
             esc(&s("output", i)),
             fmt(limit),
@@ -131,8 +133,7 @@ fn checks_table(study_dir: &Path, case: &str, out: &mut String) -> Result<()> {
             mc
         );
     }
-    out.push_str("</table>\n");
-    Ok(())
+    Ok(n > 0)
 }
 
 /// The HTML of one study folder.
@@ -167,13 +168,16 @@ pub fn study_html(study_dir: &Path) -> Result<String> {
     let mut toc = vec![("checks".to_string(), "Engineering checks".to_string())];
     h.push_str("<!--TOC-->");
     h.push_str("<h2 id=checks>Engineering checks</h2>\n");
+    // One table across the cases of a sweep.
+    let mut rows = String::new();
     let mut any = false;
     for c in &m.cases {
-        if study_dir.join(&c.id).join("checks.parquet").is_file() {
-            any = true;
-            let _ = writeln!(h, "<h3>case <code>{}</code></h3>", esc(&c.id));
-            checks_table(study_dir, &c.id, &mut h)?;
-        }
+        any |= checks_rows(study_dir, &c.id, &mut rows)?;
+    }
+    if any {
+        h.push_str(CHECKS_HEAD);
+        h.push_str(&rows);
+        h.push_str("</table>\n");
     }
     if !any {
         h.push_str("<p>No checks: the study has no <code>checks</code> block.</p>\n");

@@ -128,26 +128,55 @@ pub fn table(study: &str, rows: &[Row]) -> Table {
         Column::Dictionary { keys, values }
     };
     let mut columns = vec![("case".to_string(), dict(&|r| r.case.as_str()))];
-    // Swept keys as columns, in the first case's order.
-    if let Some(first) = rows.first() {
-        for key in first.sweep.keys() {
-            let col = match rows.iter().map(|r| &r.sweep[key]).next() {
-                Some(serde_json::Value::Number(_)) => Column::Float64(
-                    rows.iter()
-                        .map(|r| r.sweep[key].as_f64().unwrap_or(f64::NAN))
-                        .collect(),
-                ),
-                _ => dict(&|r| r.sweep[key].as_str().unwrap_or_default()),
-            };
-            columns.push((key.clone(), col));
-        }
+    // Swept keys as columns, in the first case's order, typed as in the
+    // other result files (numbers Float64, booleans Boolean, else strings).
+    let swept: Vec<String> = rows
+        .first()
+        .map(|r| r.sweep.keys().cloned().collect())
+        .unwrap_or_default();
+    for key in &swept {
+        let value = |r: &Row| r.sweep.get(key).cloned().unwrap_or_default();
+        let col = match value(&rows[0]) {
+            serde_json::Value::Number(_) => Column::Float64(
+                rows.iter()
+                    .map(|r| value(r).as_f64().unwrap_or(f64::NAN))
+                    .collect(),
+            ),
+            serde_json::Value::Bool(_) => Column::Boolean(
+                rows.iter()
+                    .map(|r| value(r).as_bool().unwrap_or_default())
+                    .collect(),
+            ),
+            _ => {
+                let text: Vec<String> = rows
+                    .iter()
+                    .map(|r| crate::study::format_value(&value(r)))
+                    .collect();
+                let mut values: Vec<String> = Vec::new();
+                let keys = text
+                    .iter()
+                    .map(|t| match values.iter().position(|v| v == t) {
+                        Some(i) => i as i32,
+                        None => {
+                            values.push(t.clone());
+                            values.len() as i32 - 1
+                        }
+                    })
+                    .collect();
+                Column::Dictionary { keys, values }
+            }
+        };
+        columns.push((key.clone(), col));
     }
     columns.push(("output".into(), dict(&|r| r.output.as_str())));
     columns.push(("unit".into(), dict(&|r| r.unit.as_str())));
     let f = |g: &dyn Fn(&Row) -> f64| Column::Float64(rows.iter().map(g).collect());
+    // κ is a column already when it is swept.
+    if !swept.iter().any(|k| k == "bounds_sigma") {
+        columns.push(("bounds_sigma".to_string(), f(&|r| r.kappa)));
+    }
     columns.extend([
-        ("bounds_sigma".to_string(), f(&|r| r.kappa)),
-        ("peak".into(), f(&|r| r.peak.0)),
+        ("peak".to_string(), f(&|r| r.peak.0)),
         ("t_peak".into(), f(&|r| r.peak.1)),
         ("peak_sd".into(), f(&|r| r.peak_sd.0)),
         ("t_peak_sd".into(), f(&|r| r.peak_sd.1)),
@@ -192,20 +221,25 @@ pub fn render(study: &str, rows: &[Row], style: Style) -> String {
         .unwrap_or_default();
     let mut head: Vec<String> = vec!["case".into()];
     head.extend(keys.iter().cloned());
+    // A deterministic study's peaks are of |x|; σ does not apply.
+    let random = rows.iter().any(|r| !r.kappa.is_nan());
+    let (peak, sd, mean) = if random {
+        ("max |μ|+κσ", "max σ", "max |μ|")
+    } else {
+        ("max |x|", "max σ", "max |x|")
+    };
     head.extend(
         [
-            "output",
-            "unit",
-            "max |μ|+κσ",
-            "at t (s)",
-            "max σ",
-            "at t (s)",
-            "max |μ|",
-            "at t (s)",
+            "output", "unit", peak, "at t (s)", sd, "at t (s)", mean, "at t (s)",
         ]
         .map(String::from),
     );
     if style == Style::Csv {
+        let kappa = if keys.iter().any(|k| k == "bounds_sigma") {
+            "kappa"
+        } else {
+            "bounds_sigma"
+        };
         head = ["case".to_string()]
             .into_iter()
             .chain(keys.iter().cloned())
@@ -213,7 +247,7 @@ pub fn render(study: &str, rows: &[Row], style: Style) -> String {
                 [
                     "output",
                     "unit",
-                    "bounds_sigma",
+                    kappa,
                     "peak",
                     "t_peak",
                     "peak_sd",
@@ -331,7 +365,8 @@ pub fn render(study: &str, rows: &[Row], style: Style) -> String {
 }
 
 /// Summarises every study in `dir` (or those `filter` keeps): writes each
-/// `summary.parquet` and returns the text to print and the files written.
+/// `summary.parquet` (not with `--case`: the file holds the whole study)
+/// and returns the text to print and the files written.
 pub fn summary_dir(dir: &Path, filter: &Filter, style: Style) -> Result<(String, Vec<PathBuf>)> {
     let studies = filter.study_dirs(dir)?;
     let manifests = studies
@@ -343,9 +378,15 @@ pub fn summary_dir(dir: &Path, filter: &Filter, style: Style) -> Result<(String,
     let (mut text, mut files) = (String::new(), Vec::new());
     for (sd, m) in studies.iter().zip(&manifests) {
         let rows = study_rows(sd, m, filter)?;
-        let path = sd.join("summary.parquet");
-        staging.write(&path, &table(&m.study.name, &rows).to_parquet()?)?;
-        files.push(path);
+        if rows.is_empty() {
+            continue;
+        }
+        // summary.parquet holds the whole study; a --case choice only prints.
+        if filter.cases.is_empty() {
+            let path = sd.join("summary.parquet");
+            staging.write(&path, &table(&m.study.name, &rows).to_parquet()?)?;
+            files.push(path);
+        }
         text.push_str(&render(&m.study.name, &rows, style));
     }
     plot::drop_staging(dir);

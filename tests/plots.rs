@@ -322,7 +322,7 @@ fn every_study_kind_is_plotted_reported_and_summarised() {
         out,
     );
     assert!(
-        md.contains("### profile-run") && md.contains("\\|μ\\|"),
+        md.contains("### profile-run") && md.contains("max \\|x\\|"),
         "{md}"
     );
 }

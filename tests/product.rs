@@ -192,6 +192,15 @@ fn a_sweep_range_gives_the_cases_of_its_list() {
     assert_eq!(plan("step", "{from: 40, to: 40.5, step: 0.1}"), list);
     assert_eq!(plan("count", "{from: 40, to: 40.5, count: 6}"), list);
     assert!(list.contains(&"case speed=40.3".to_string()), "{list:?}");
+    // An integer key takes a range's whole numbers.
+    let path = tmp.path().join("modes.yaml");
+    std::fs::write(
+        &path,
+        format!("{head}\nsweep:\n  bridge.modes_per_span: {{from: 2, to: 3, step: 1}}\n"),
+    )
+    .unwrap();
+    let o = bin().arg("validate").arg(&path).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 /// The README's command table lists every command the program has.
@@ -210,4 +219,96 @@ fn the_readme_lists_every_command() {
             "README's command table lacks `{name}`"
         );
     }
+}
+
+/// `clean` removes the records of cases no longer in the study, keeps the
+/// ones in use and any written after the last results, and a re-run then
+/// computes nothing and writes the same bytes.
+#[test]
+fn clean_removes_only_the_records_no_study_uses() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let full =
+        read("tests/data/hslm-sweep.yaml").replace("$schema=../../schemas/", "$schema=../schemas/");
+    let path = tmp.path().join("hslm.yaml");
+    let run = |text: &str| {
+        std::fs::write(&path, text).unwrap();
+        let o = bin()
+            .args(["run", "--quiet", "--out"])
+            .arg(&out)
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&full);
+    let head = full.split("\nsweep:").next().unwrap();
+    run(&format!("{head}\nsweep:\n  speed: [40, 88, 120]\n"));
+    let jobs = out.join(".vbi/jobs");
+    let count = |ext: &str| {
+        std::fs::read_dir(&jobs)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|x| x == ext)
+            })
+            .count()
+    };
+    assert_eq!(count("json"), 24);
+    // A record from after the last results (a shard not merged yet) stays.
+    let rec = std::fs::read_dir(&jobs)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "json"))
+        .unwrap();
+    let mut r: serde_json::Value = serde_json::from_slice(&std::fs::read(&rec).unwrap()).unwrap();
+    r["key"] = "f".repeat(64).into();
+    r["finished_at"] = "2999-01-01T00:00:00.000Z".into();
+    std::fs::write(jobs.join(format!("{}.json", "f".repeat(64))), r.to_string()).unwrap();
+    let status = bin().arg("status").arg(&out).output().unwrap();
+    assert!(String::from_utf8_lossy(&status.stdout).contains("25 finished job(s) on record ("));
+
+    let clean = |extra: &[&str]| {
+        let o = bin().arg("clean").args(extra).arg(&out).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let dry = clean(&["--dry-run"]);
+    assert!(
+        dry.starts_with("would remove 21 job record(s)") && dry.contains("kept 3 in use"),
+        "{dry}"
+    );
+    assert!(dry.contains("and 1 newer than the last results"), "{dry}");
+    assert_eq!(count("json"), 25);
+    let bytes = |p: &std::path::Path| std::fs::read(p).unwrap();
+    let before = bytes(&out.join("hslm-sweep/speed=88/history.parquet"));
+    let done = clean(&[]);
+    assert!(done.starts_with("removed 21 job record(s)"), "{done}");
+    assert_eq!(count("json"), 4);
+    assert_eq!(count("bin"), 3);
+    // Nothing to recompute, the same bytes.
+    std::fs::remove_file(jobs.join(format!("{}.json", "f".repeat(64)))).unwrap();
+    let o = bin()
+        .args(["run", "--out"])
+        .arg(&out)
+        .arg(&path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && err.contains("(0 run, 3 already done)"),
+        "{err}"
+    );
+    assert_eq!(
+        bytes(&out.join("hslm-sweep/speed=88/history.parquet")),
+        before
+    );
+    // A folder without results is refused.
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir_all(empty.join(".vbi/jobs")).unwrap();
+    let o = bin().arg("clean").arg(&empty).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
 }

@@ -69,9 +69,16 @@ fn vehicles_lists_every_preset_with_its_source() {
     for p in vbi_study::model::library::presets() {
         assert!(text.contains(p.name), "{}", p.name);
     }
+    for c in vbi_study::model::library::consists() {
+        assert!(text.contains(c.name), "{}", c.name);
+    }
     assert_eq!(
         text.matches("source: ").count(),
-        vbi_study::model::library::presets().len()
+        vbi_study::model::library::presets().len() + vbi_study::model::library::consists().len()
     );
     assert!(text.contains("10 DOFs, 4 wheelsets"), "{text}");
+    assert!(
+        text.contains("8 cars") && text.contains("32 wheelsets, 482.8 t, 193.3 m"),
+        "{text}"
+    );
 }

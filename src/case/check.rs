@@ -89,7 +89,8 @@ fn window_covers_the_crossing(doc: &StudyDoc, train: f64, report: &mut Report) {
 /// `x` rounded up to three significant figures (a window that surely covers it).
 fn round_up(x: f64) -> f64 {
     let scale = 10f64.powi(2 - x.abs().log10().floor() as i32);
-    (x * scale).ceil() / scale
+    // Less a little, so that 2.2 (220.00000000000003 hundredths) stays 2.2.
+    ((x * scale) * (1.0 - 1e-12)).ceil() / scale
 }
 
 /// A modes file's shapes must fit the spans' supports (the column count is
@@ -289,6 +290,7 @@ mod tests {
         assert_eq!(round_up(5.3712), 5.38);
         assert_eq!(round_up(123.01), 124.0);
         assert_eq!(round_up(0.5), 0.5);
+        assert_eq!(round_up(110.0 / 50.0), 2.2);
     }
 
     #[test]

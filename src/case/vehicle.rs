@@ -75,6 +75,8 @@ pub fn vehicle(doc: &StudyDoc) -> Result<(Vehicle, Vec<Contact>), VehicleError> 
                             .into(),
                     );
                 }
+                // A consist is several cars with their own gaps; a vehicle one car.
+                let mut cars: Vec<(Vehicle, f64)> = Vec::new();
                 let (v, c) = if let Some(w) = &e.two_axle {
                     let p = model::TwoAxleParams {
                         body_mass: w.body.mass,
@@ -108,19 +110,34 @@ pub fn vehicle(doc: &StudyDoc) -> Result<(Vehicle, Vec<Contact>), VehicleError> 
                     )
                 } else {
                     let name = e.preset.as_deref().unwrap_or_default();
-                    match model::library::preset(name) {
-                        Some(p) => (p.vehicle(), e.contact.as_ref().map_or(p.contact, contact)),
-                        None => {
+                    let library = model::library::preset;
+                    match (library(name), model::library::consist(name)) {
+                        (Some(p), _) => {
+                            (p.vehicle(), e.contact.as_ref().map_or(p.contact, contact))
+                        }
+                        (None, Some(k)) => {
+                            let first = library(k.cars[0].0).expect("consists name presets");
+                            for &(car, gap) in &k.cars[1..] {
+                                let v = library(car).expect("consists name presets").vehicle();
+                                cars.push((v, gap));
+                            }
+                            (
+                                first.vehicle(),
+                                e.contact.as_ref().map_or(first.contact, contact),
+                            )
+                        }
+                        (None, None) => {
                             return fail(
                                 at("preset"),
                                 format!(
                                     "unknown vehicle preset `{name}`; the library has: {}",
-                                    model::library::names().join(", ")
+                                    model::library::all_names().join(", ")
                                 ),
                             );
                         }
                     }
                 };
+                cars.insert(0, (v, 0.0));
                 let count = e.count.unwrap_or(1);
                 if count == 0 {
                     return fail(at("count"), "count must be ≥ 1".into());
@@ -151,9 +168,11 @@ pub fn vehicle(doc: &StudyDoc) -> Result<(Vehicle, Vec<Contact>), VehicleError> 
                             );
                         }
                     };
-                    contacts.extend(std::iter::repeat_n(c, v.wheelsets.len()));
-                    vehicles.push(v.clone());
-                    gaps.push(gap);
+                    for (j, (v, inner)) in cars.iter().enumerate() {
+                        contacts.extend(std::iter::repeat_n(c, v.wheelsets.len()));
+                        vehicles.push(v.clone());
+                        gaps.push(if j == 0 { gap } else { *inner });
+                    }
                 }
             }
             Ok((Vehicle::train(&vehicles, &gaps), contacts))
@@ -167,5 +186,50 @@ pub fn vehicle(doc: &StudyDoc) -> Result<(Vehicle, Vec<Contact>), VehicleError> 
             "the study needs a `vehicle` (one four-axle vehicle) or a `train` (a list of vehicles)"
                 .into(),
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::TrainEntry;
+    use crate::study::tests_support::tiny_doc;
+
+    fn entry(preset: &str, gap: Option<f64>, count: Option<u32>) -> TrainEntry {
+        let mut e: TrainEntry =
+            serde_json::from_value(serde_json::json!({ "preset": preset })).expect("a train entry");
+        e.gap = gap;
+        e.count = count;
+        e
+    }
+
+    /// `preset: ice3_8car` is the unit written car by car, and `count: 2`
+    /// couples two units `gap` apart.
+    #[test]
+    fn a_consist_is_its_cars_written_out() {
+        let mut doc = tiny_doc();
+        doc.vehicle = None;
+        doc.train = Some(vec![entry("ice3_8car", None, None)]);
+        let (unit, contacts) = vehicle(&doc).expect("a valid train");
+        let k = model::library::consist("ice3_8car").unwrap();
+        doc.train = Some(
+            k.cars
+                .iter()
+                .enumerate()
+                .map(|(i, (name, gap))| entry(name, (i > 0).then_some(*gap), None))
+                .collect(),
+        );
+        let (by_hand, _) = vehicle(&doc).expect("a valid train");
+        assert_eq!(unit, by_hand);
+        assert_eq!(contacts.len(), 32);
+        doc.train = Some(vec![entry("ice3_8car", Some(7.02), Some(2))]);
+        let (two, _) = vehicle(&doc).expect("a valid train");
+        assert_eq!(two.wheelsets.len(), 64);
+        assert!((two.wheelbase() - (2.0 * unit.wheelbase() + 7.02)).abs() < 1e-9);
+        doc.train = Some(vec![entry("ice3_8car", None, Some(2))]);
+        let e = vehicle(&doc).unwrap_err();
+        assert_eq!(e.key, "train[0].gap");
+        doc.train = Some(vec![entry("nope", None, None)]);
+        assert!(vehicle(&doc).unwrap_err().message.contains("ice3_8car"));
     }
 }

@@ -167,8 +167,87 @@ static PRESETS: &[Preset] = &[
     },
 ];
 
+/// A complete train of library vehicles: each car with the gap (m) from
+/// the last wheelset of the car in front to its first (0 for the first).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Consist {
+    pub name: &'static str,
+    pub title: &'static str,
+    pub source: &'static str,
+    pub cars: &'static [(&'static str, f64)],
+}
+
+/// Between two ICE 3 cars: the body overhangs beyond the bogie centres
+/// (3.7 m at an intermediate end, TTB-2D's `Body.Le`) less half a bogie's
+/// axle spacing on each side: 3.7 + 3.7 − 2·1.25.
+const ICE3_GAP: f64 = 4.9;
+/// Between the cab ends of two coupled ICE 3 units (4.76 m overhang each).
+const ICE3_COUPLED_GAP: f64 = 4.76 + 4.76 - 2.5;
+
+const ICE3_SOURCE: &str = "D. Cantero, TTB-2D (SoftwareX 20 (2022) 101253), files TrainProp_AVE_S103_ICE3_Velaro_E_C1/C2367/C45/C8.m, after J. M. Goicolea (2014): the cars C1 … C8 and their overhangs Body.Le, placed end to end as TTB-2D's B43_ModelGeometry.m does";
+
+static CONSISTS: &[Consist] = &[
+    Consist {
+        name: "ice3_8car",
+        title: "ICE 3 / AVE S-103 (Velaro E) unit of 8 cars: C1 end, C2–C3 intermediate, C4–C5 middle, C6–C7 intermediate, C8 end",
+        source: ICE3_SOURCE,
+        cars: &[
+            ("ice3_end", 0.0),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_middle", ICE3_GAP),
+            ("ice3_middle", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_end", ICE3_GAP),
+        ],
+    },
+    Consist {
+        name: "ice3_16car",
+        title: "Two coupled ICE 3 / AVE S-103 units (double traction), 16 cars",
+        source: ICE3_SOURCE,
+        cars: &[
+            ("ice3_end", 0.0),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_middle", ICE3_GAP),
+            ("ice3_middle", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_end", ICE3_GAP),
+            ("ice3_end", ICE3_COUPLED_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_middle", ICE3_GAP),
+            ("ice3_middle", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_intermediate", ICE3_GAP),
+            ("ice3_end", ICE3_GAP),
+        ],
+    },
+];
+
+/// Every complete train of the library.
+pub fn consists() -> &'static [Consist] {
+    CONSISTS
+}
+
+/// The complete train called `name`.
+pub fn consist(name: &str) -> Option<&'static Consist> {
+    CONSISTS.iter().find(|c| c.name == name)
+}
+
+/// Names of every preset and consist, for error messages.
+pub fn all_names() -> Vec<&'static str> {
+    names()
+        .into_iter()
+        .chain(CONSISTS.iter().map(|c| c.name))
+        .collect()
+}
+
 /// The `vehicles` command's listing: one block per preset (name, title,
-/// DOFs, wheelsets, mass, wheelbase, contact and source).
+/// DOFs, wheelsets, mass, wheelbase, contact and source), then the
+/// complete trains.
 pub fn listing() -> String {
     let mut s = String::new();
     for p in presets() {
@@ -192,12 +271,79 @@ pub fn listing() -> String {
             p.source
         );
     }
+    s += "Complete trains (`train: [{preset: NAME}]`; `count` repeats the whole train):\n\n";
+    for c in consists() {
+        let cars: Vec<Vehicle> = c
+            .cars
+            .iter()
+            .map(|(n, _)| preset(n).expect("consists name library presets").vehicle())
+            .collect();
+        let gaps: Vec<f64> = c.cars.iter().map(|x| x.1).collect();
+        let train = Vehicle::train(&cars, &gaps);
+        let mass: f64 = train
+            .dofs
+            .iter()
+            .filter(|d| d.translational)
+            .map(|d| d.inertia)
+            .sum();
+        let names: Vec<&str> = c.cars.iter().map(|x| x.0).collect();
+        s += &format!(
+            "{}\n  {}\n  {} cars ({}), {} wheelsets, {:.1} t, {} m from first to last wheelset; gaps {} m\n  source: {}\n\n",
+            c.name,
+            c.title,
+            c.cars.len(),
+            names.join(", "),
+            train.wheelsets.len(),
+            mass / 1000.0,
+            crate::study::format_number(crate::study::number::round_sig(train.wheelbase())),
+            gaps[1..]
+                .iter()
+                .map(|g| crate::study::format_number(*g))
+                .collect::<Vec<_>>()
+                .join(", "),
+            c.source
+        );
+    }
     s
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The ICE 3 unit: 8 cars of 19.875 m wheelbase with 4.9 m gaps, so
+    /// 193.3 m from first to last wheelset; the overall length of the cars
+    /// (2 × 25.835 + 6 × 24.775 = 200.32 m) is the unit's 200 m.
+    #[test]
+    fn the_ice3_unit_has_its_cars_and_gaps() {
+        let c = consist("ice3_8car").unwrap();
+        let cars: Vec<Vehicle> = c
+            .cars
+            .iter()
+            .map(|(n, _)| preset(n).unwrap().vehicle())
+            .collect();
+        let gaps: Vec<f64> = c.cars.iter().map(|x| x.1).collect();
+        let t = Vehicle::train(&cars, &gaps);
+        assert_eq!(t.wheelsets.len(), 32);
+        assert!((cars[0].wheelbase() - 19.875).abs() < 1e-12);
+        assert!(
+            (t.wheelbase() - (8.0 * 19.875 + 7.0 * 4.9)).abs() < 1e-9,
+            "{}",
+            t.wheelbase()
+        );
+        let overall: f64 = 2.0 * (17.375 + 4.76 + 3.7) + 6.0 * (17.375 + 2.0 * 3.7);
+        assert!((overall - 200.32).abs() < 1e-9);
+        for name in all_names() {
+            assert_eq!(
+                all_names().iter().filter(|n| **n == name).count(),
+                1,
+                "{name}"
+            );
+        }
+        let d = consist("ice3_16car").unwrap();
+        assert_eq!(d.cars.len(), 16);
+        assert!((d.cars[8].1 - 7.02).abs() < 1e-12);
+    }
 
     #[test]
     fn names_are_unique_and_vehicles_are_statically_stable() {

@@ -394,10 +394,16 @@ pub fn sweep_figures(set: &SweepSet) -> Vec<(String, Figure)> {
     let Some(first) = set.points.first() else {
         return Vec::new();
     };
+    // The first numeric key that takes two values at least.
+    let varies = |k: &String| {
+        let mut v = set.points.iter().filter_map(|p| p.sweep.get(k)?.as_f64());
+        let first = v.next();
+        v.any(|x| Some(x) != first)
+    };
     let Some(key) = first
         .sweep
         .iter()
-        .find(|(_, v)| v.is_number())
+        .find(|(k, v)| v.is_number() && varies(k))
         .map(|(k, _)| k.clone())
     else {
         return Vec::new();

@@ -201,8 +201,11 @@ pub fn plot_dir(dir: &Path, opts: &Options) -> Result<Vec<PathBuf>> {
             }
             Ok(())
         })?;
-        for (n, fig) in sweep_figures(&set) {
-            draw(sd, &format!("plots/{n}"), &fig)?;
+        // A sweep figure spans the whole study: not redrawn for chosen cases.
+        if opts.filter.cases.is_empty() {
+            for (n, fig) in sweep_figures(&set) {
+                draw(sd, &format!("plots/{n}"), &fig)?;
+            }
         }
     }
     drop_staging(dir);

@@ -18,6 +18,7 @@
 pub mod atomic;
 pub mod blob;
 pub mod checkpoint;
+pub mod clean;
 pub mod float;
 pub mod hash;
 pub mod layout;

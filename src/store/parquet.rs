@@ -198,7 +198,8 @@ impl Table {
 /// frequencies and speeds; the outputs' unit for value columns when every
 /// output has the same one (squared per hertz for the EPSD, per second for
 /// `sd_rate`), else `per output` (the schema metadata `units` maps each
-/// output to its unit); `1` for dimensionless columns; none for keys.
+/// output to its unit); `1` for dimensionless columns; none for keys and
+/// for the checks' `limit`, `worst`, `margin` (their row's `unit` says).
 pub fn column_unit(
     column: &str,
     output_units: &std::collections::BTreeMap<String, String>,
@@ -221,16 +222,9 @@ pub fn column_unit(
         "mean" | "sd" | "lower" | "upper" | "value" | "max_abs" | "max" | "min" | "peak"
         | "peak_sd" | "peak_mean" => derived(&|u| u.to_string()),
         "sd_rate" => derived(&|u| format!("{u}/s")),
-        "epsd" => derived(&|u| {
-            if u.contains('/') {
-                format!("({u})^2/Hz")
-            } else {
-                format!("{u}^2/Hz")
-            }
-        }),
-        "corr_rate" | "bandwidth" | "outside" | "damage" | "p_exceed" | "margin" => {
-            Some("1".into())
-        }
+        // As the files' `epsd_units` write it.
+        "epsd" => derived(&|u| format!("({u})^2/Hz")),
+        "corr_rate" | "bandwidth" | "outside" | "damage" | "p_exceed" => Some("1".into()),
         _ => None,
     }
 }
@@ -435,7 +429,7 @@ mod tests {
         assert_eq!(column_unit("sd_rate", &one).as_deref(), Some("m/s^2/s"));
         let m: std::collections::BTreeMap<String, String> =
             [("a".to_string(), "m".to_string())].into();
-        assert_eq!(column_unit("epsd", &m).as_deref(), Some("m^2/Hz"));
+        assert_eq!(column_unit("epsd", &m).as_deref(), Some("(m)^2/Hz"));
         assert_eq!(column_unit("f_hz", &m).as_deref(), Some("Hz"));
     }
 }

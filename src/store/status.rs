@@ -30,9 +30,10 @@ pub fn show(dir: &Path) -> Result<()> {
         })
         .collect();
     println!(
-        "{}: {} finished job(s) on record, {} corrupt",
+        "{}: {} finished job(s) on record ({} in .vbi/jobs; `vbi-study clean` removes those no study uses), {} corrupt",
         dir.display(),
         records.len(),
+        super::clean::size_text(super::clean::store_bytes(dir)),
         corrupt.len()
     );
     for c in &corrupt {

@@ -6,7 +6,7 @@
 use serde_json::Value;
 
 use super::format::{
-    DEFAULT_EPSD_EVERY, DEFAULT_MC_PATHS, DEFAULT_PROFILE_RUN_IN, Method, StudyDoc,
+    Checks, DEFAULT_EPSD_EVERY, DEFAULT_MC_PATHS, DEFAULT_PROFILE_RUN_IN, Method, StudyDoc,
 };
 use super::number::format_number as num;
 
@@ -84,6 +84,9 @@ pub fn applied(doc: &StudyDoc, source: &str) -> Vec<String> {
                 );
             }
         }
+        if let Some(c) = &doc.checks {
+            checks(c, &mut default);
+        }
         if let Some(mc) = &doc.monte_carlo {
             default("monte_carlo.seed", mc.seed.to_string(), "random seed");
             default(
@@ -104,6 +107,78 @@ pub fn applied(doc: &StudyDoc, source: &str) -> Vec<String> {
         }
     }
     out
+}
+
+/// The defaults of the `checks` block's checks.
+fn checks(c: &Checks, default: &mut impl FnMut(&str, String, &str)) {
+    let ms2 = |x: f64| format!("{} m/s²", num(x));
+    if let Some(d) = &c.deck_acceleration {
+        default(
+            "checks.deck_acceleration.outputs",
+            "every bridge acceleration".into(),
+            "outputs checked",
+        );
+        if d.limit.is_none() {
+            default(
+                "checks.deck_acceleration.track",
+                format!("ballasted, limit {}", ms2(d.track.limit())),
+                "EN 1990 A2",
+            );
+        }
+    }
+    if let Some(b) = &c.body_acceleration {
+        default(
+            "checks.body_acceleration.outputs",
+            "every body.bounce acceleration".into(),
+            "outputs checked",
+        );
+        if b.limit.is_none() {
+            default(
+                "checks.body_acceleration.level",
+                format!("very_good, limit {}", ms2(b.level.limit())),
+                "EN 1990 Table A2.9",
+            );
+        }
+    }
+    if let Some(w) = &c.wheel_unloading {
+        default(
+            "checks.wheel_unloading.outputs",
+            "every contact force".into(),
+            "outputs checked",
+        );
+        default("checks.wheel_unloading.limit", num(w.limit), "largest ΔF/P");
+    }
+    if let Some(k) = &c.comfort {
+        default(
+            "checks.comfort.outputs",
+            "every unweighted body.bounce acceleration".into(),
+            "outputs checked",
+        );
+        if k.limit.is_none() {
+            default(
+                "checks.comfort.level",
+                format!("comfortable, N_V < {}", num(k.level.limit())),
+                "EN 12299 class",
+            );
+        }
+        default(
+            "checks.comfort.sperling_limit",
+            num(k.sperling_limit),
+            "largest Wz",
+        );
+    }
+    if let Some(f) = &c.fatigue {
+        default(
+            "checks.fatigue.gamma_ff",
+            num(f.gamma_ff),
+            "partial factor on stress ranges",
+        );
+        default(
+            "checks.fatigue.gamma_mf",
+            num(f.gamma_mf),
+            "partial factor on fatigue strength",
+        );
+    }
 }
 
 #[cfg(test)]

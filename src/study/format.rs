@@ -271,7 +271,8 @@ pub struct Vehicle {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TrainEntry {
-    /// A vehicle of the library by name (`vbi-study vehicles` lists them).
+    /// A vehicle of the library by name, or a complete train of them (`ice3_8car`: its cars
+    /// with their own gaps; `count` repeats the whole train); `vbi-study vehicles` lists them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
     /// An explicit four-axle vehicle, with the same keys as the top-level `vehicle`.
@@ -1158,6 +1159,18 @@ impl SweepRange {
     }
 }
 
+/// A range value as a list would hold it: a whole number as an integer
+/// (so integer keys such as `track.class` or `frequency.points` take it),
+/// anything else as a float.
+fn number(v: f64) -> serde_json::Value {
+    const EXACT: f64 = 9_007_199_254_740_992.0; // 2^53
+    if v.fract() == 0.0 && v.abs() < EXACT {
+        serde_json::Value::from(v as i64)
+    } else {
+        serde_json::Value::from(v)
+    }
+}
+
 /// Decimal places of `x`'s shortest form (`0.25` → 2; `1e-3` → 3).
 fn decimals(x: f64) -> i32 {
     let s = format!("{:e}", x.abs());
@@ -1198,9 +1211,7 @@ impl<'de> Deserialize<'de> for SweepValues {
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SweepValues, A::Error> {
                 let r = SweepRange::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
                 let values = r.values().map_err(serde::de::Error::custom)?;
-                Ok(SweepValues(
-                    values.into_iter().map(serde_json::Value::from).collect(),
-                ))
+                Ok(SweepValues(values.into_iter().map(number).collect()))
             }
         }
         deserializer.deserialize_any(V)
@@ -1316,6 +1327,17 @@ mod tests {
         assert_eq!(v, [0.6, 0.7, 0.8, 0.9]);
         let v = f(&swept("v: {from: 100, to: 40, step: -30}").unwrap());
         assert_eq!(v, [100.0, 70.0, 40.0]);
+        // Whole numbers are integers, as in a list (integer keys take them).
+        let v = swept("track.class: {from: 4, to: 6, step: 1}").unwrap();
+        assert_eq!(
+            v,
+            [
+                serde_json::json!(4),
+                serde_json::json!(5),
+                serde_json::json!(6)
+            ]
+        );
+        assert!(swept("v: {from: 0.5, to: 1, step: 0.5}").unwrap()[0].is_f64());
     }
 
     #[test]
