@@ -186,44 +186,45 @@ const ICE3_COUPLED_GAP: f64 = 4.76 + 4.76 - 2.5;
 
 const ICE3_SOURCE: &str = "D. Cantero, TTB-2D (SoftwareX 20 (2022) 101253), files TrainProp_AVE_S103_ICE3_Velaro_E_C1/C2367/C45/C8.m, after J. M. Goicolea (2014): the cars C1 … C8 and their overhangs Body.Le, placed end to end as TTB-2D's B43_ModelGeometry.m does";
 
+/// One ICE 3 unit, C1 … C8.
+const ICE3_UNIT: [(&str, f64); 8] = [
+    ("ice3_end", 0.0),
+    ("ice3_intermediate", ICE3_GAP),
+    ("ice3_intermediate", ICE3_GAP),
+    ("ice3_middle", ICE3_GAP),
+    ("ice3_middle", ICE3_GAP),
+    ("ice3_intermediate", ICE3_GAP),
+    ("ice3_intermediate", ICE3_GAP),
+    ("ice3_end", ICE3_GAP),
+];
+
+/// Two units, the second `gap` behind the first.
+const fn coupled(unit: [(&'static str, f64); 8], gap: f64) -> [(&'static str, f64); 16] {
+    let mut out = [("", 0.0); 16];
+    let mut i = 0;
+    while i < 8 {
+        out[i] = unit[i];
+        out[i + 8] = unit[i];
+        i += 1;
+    }
+    out[8].1 = gap;
+    out
+}
+
+const ICE3_DOUBLE: [(&str, f64); 16] = coupled(ICE3_UNIT, ICE3_COUPLED_GAP);
+
 static CONSISTS: &[Consist] = &[
     Consist {
         name: "ice3_8car",
         title: "ICE 3 / AVE S-103 (Velaro E) unit of 8 cars: C1 end, C2–C3 intermediate, C4–C5 middle, C6–C7 intermediate, C8 end",
         source: ICE3_SOURCE,
-        cars: &[
-            ("ice3_end", 0.0),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_middle", ICE3_GAP),
-            ("ice3_middle", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_end", ICE3_GAP),
-        ],
+        cars: &ICE3_UNIT,
     },
     Consist {
         name: "ice3_16car",
         title: "Two coupled ICE 3 / AVE S-103 units (double traction), 16 cars",
         source: ICE3_SOURCE,
-        cars: &[
-            ("ice3_end", 0.0),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_middle", ICE3_GAP),
-            ("ice3_middle", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_end", ICE3_GAP),
-            ("ice3_end", ICE3_COUPLED_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_middle", ICE3_GAP),
-            ("ice3_middle", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_intermediate", ICE3_GAP),
-            ("ice3_end", ICE3_GAP),
-        ],
+        cars: &ICE3_DOUBLE,
     },
 ];
 
