@@ -54,13 +54,21 @@ impl Case {
     }
 }
 
-fn optional(path: &Path) -> Result<Option<ReadTable>> {
+fn optional(path: &Path, columns: &[&str]) -> Result<Option<ReadTable>> {
     if path.is_file() {
-        parquet::read(path).map(Some)
+        parquet::read_compact(path, columns).map(Some)
     } else {
         Ok(None)
     }
 }
+
+/// The columns the figures and summaries read (a file's keys and swept
+/// columns are left on disk).
+const MOMENTS: [&str; 6] = ["output", "t", "mean", "sd", "lower", "upper"];
+const EPSD: [&str; 4] = ["output", "t", "f_hz", "epsd"];
+const MC: [&str; 4] = ["output", "t", "mean", "sd"];
+const PATHS: [&str; 4] = ["output", "sample", "t", "value"];
+const HISTORY: [&str; 3] = ["output", "t", "value"];
 
 /// The study folders of an output folder (those with a manifest); an
 /// error when there are none.
@@ -149,12 +157,7 @@ fn head(m: &Manifest, c: &CaseInfo, first: &ReadTable) -> CaseHead {
         .get("units")
         .and_then(|u| serde_json::from_str(u).ok())
         .unwrap_or_default();
-    let mut outputs: Vec<String> = Vec::new();
-    for o in first.strings.get("output").into_iter().flatten() {
-        if outputs.last() != Some(o) && !outputs.contains(o) {
-            outputs.push(o.clone());
-        }
-    }
+    let outputs = first.output_names();
     CaseHead {
         study: m.study.name.clone(),
         case: c.id.clone(),
@@ -172,15 +175,15 @@ pub fn load_case(study_dir: &Path, m: &Manifest, c: &CaseInfo) -> Result<Case> {
     let history = dir.join("history.parquet");
     if history.is_file() {
         let peaks = parquet::read(&dir.join("peaks.parquet"))?;
-        let history = parquet::read(&history)?;
+        let history = parquet::read_compact(&history, &HISTORY)?;
         return Ok(Case::History(HistoryData {
             head: head(m, c, &peaks),
             history,
             peaks,
         }));
     }
-    let moments = parquet::read(&dir.join("moments.parquet"))?;
-    let epsd = parquet::read(&dir.join("epsd.parquet"))?;
+    let moments = parquet::read_compact(&dir.join("moments.parquet"), &MOMENTS)?;
+    let epsd = parquet::read_compact(&dir.join("epsd.parquet"), &EPSD)?;
     let kappa = moments
         .metadata
         .get("bounds_sigma")
@@ -188,8 +191,8 @@ pub fn load_case(study_dir: &Path, m: &Manifest, c: &CaseInfo) -> Result<Case> {
         .unwrap_or(3.0);
     Ok(Case::Spectral(CaseData {
         head: head(m, c, &moments),
-        mc: optional(&dir.join("mc.parquet"))?,
-        paths: optional(&dir.join("mc_paths.parquet"))?,
+        mc: optional(&dir.join("mc.parquet"), &MC)?,
+        paths: optional(&dir.join("mc_paths.parquet"), &PATHS)?,
         moments,
         epsd,
         kappa,

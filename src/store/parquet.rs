@@ -245,17 +245,28 @@ pub fn sweep_column(value: &serde_json::Value, rows: usize) -> Column {
 }
 
 /// A Parquet file read back: Float64 columns, string (dictionary or plain)
-/// columns, and the key-value metadata.
+/// columns, and the key-value metadata. [`read_compact`] keeps dictionary
+/// columns as `codes` (row → index into the column's values) instead of a
+/// string per row.
 #[derive(Debug, Clone, Default)]
 pub struct ReadTable {
     pub floats: std::collections::HashMap<String, Vec<f64>>,
     pub strings: std::collections::HashMap<String, Vec<String>>,
+    pub codes: std::collections::HashMap<String, (Vec<u32>, Vec<String>)>,
     pub metadata: std::collections::HashMap<String, String>,
 }
 
 impl ReadTable {
     /// Rows of `output` (contiguous in our files, but not assumed).
     pub fn rows_of(&self, output: &str) -> Vec<usize> {
+        if let Some((codes, values)) = self.codes.get("output") {
+            let Some(want) = values.iter().position(|v| v == output) else {
+                return Vec::new();
+            };
+            return (0..codes.len())
+                .filter(|&i| codes[i] as usize == want)
+                .collect();
+        }
         self.strings
             .get("output")
             .map(|o| {
@@ -267,10 +278,41 @@ impl ReadTable {
             })
             .unwrap_or_default()
     }
+
+    /// The `output` names in order of first appearance.
+    pub fn output_names(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        let mut add = |o: &String| {
+            if out.last() != Some(o) && !out.contains(o) {
+                out.push(o.clone());
+            }
+        };
+        match self.codes.get("output") {
+            Some((codes, values)) => codes.iter().for_each(|&c| add(&values[c as usize])),
+            None => self
+                .strings
+                .get("output")
+                .into_iter()
+                .flatten()
+                .for_each(add),
+        }
+        out
+    }
 }
 
 /// Reads a whole (small) Parquet file.
 pub fn read(path: &std::path::Path) -> Result<ReadTable> {
+    read_with(path, None, false)
+}
+
+/// Reads only `columns` of a Parquet file, dictionary columns as codes: what
+/// a large file's figures need (an EPSD of millions of rows), without a
+/// string per row.
+pub fn read_compact(path: &std::path::Path, columns: &[&str]) -> Result<ReadTable> {
+    read_with(path, Some(columns), true)
+}
+
+fn read_with(path: &std::path::Path, columns: Option<&[&str]>, compact: bool) -> Result<ReadTable> {
     use arrow::array::{Array, AsArray};
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let bad = |e: String| Error::Corrupt {
@@ -279,7 +321,15 @@ pub fn read(path: &std::path::Path) -> Result<ReadTable> {
     };
     let file = std::fs::File::open(path)
         .map_err(|e| Error::io(format!("reading {}", path.display()), e))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| bad(e.to_string()))?;
+    let mut builder =
+        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| bad(e.to_string()))?;
+    if let Some(cols) = columns {
+        let mask = parquet::arrow::ProjectionMask::columns(
+            builder.metadata().file_metadata().schema_descr(),
+            cols.iter().copied(),
+        );
+        builder = builder.with_projection(mask);
+    }
     let mut out = ReadTable::default();
     if let Some(kv) = builder.metadata().file_metadata().key_value_metadata() {
         for k in kv {
@@ -295,6 +345,25 @@ pub fn read(path: &std::path::Path) -> Result<ReadTable> {
                 DataType::Float64 => out.floats.entry(name).or_default().extend_from_slice(
                     col.as_primitive::<arrow::datatypes::Float64Type>().values(),
                 ),
+                DataType::Dictionary(_, _) if compact => {
+                    let d = col.as_dictionary::<Int32Type>();
+                    let values = d.values().as_string::<i32>();
+                    let (codes, all) = out.codes.entry(name).or_default();
+                    // Each batch has its own dictionary: map it onto the table's.
+                    let map: Vec<u32> = (0..values.len())
+                        .map(|k| {
+                            let v = values.value(k);
+                            match all.iter().position(|a| a == v) {
+                                Some(i) => i as u32,
+                                None => {
+                                    all.push(v.to_string());
+                                    all.len() as u32 - 1
+                                }
+                            }
+                        })
+                        .collect();
+                    codes.extend(d.keys().values().iter().map(|&k| map[k as usize]));
+                }
                 DataType::Dictionary(_, _) => {
                     let d = col.as_dictionary::<Int32Type>();
                     let values = d.values().as_string::<i32>();
@@ -383,6 +452,13 @@ mod tests {
         assert_eq!(back.floats["t"].len(), 25_000);
         assert_eq!(back.strings["output"][7], "mid1_disp");
         assert_eq!(back.metadata["units"], "{\"t\":\"s\"}");
+        // The compact read: the same rows per output, no string per row.
+        let compact = read_compact(&path, &["output", "t"]).expect("readable");
+        assert!(compact.strings.is_empty() && !compact.floats.contains_key("epsd"));
+        assert_eq!(compact.output_names(), back.output_names());
+        for o in ["body_acc", "mid1_disp"] {
+            assert_eq!(compact.rows_of(o), back.rows_of(o), "{o}");
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 
