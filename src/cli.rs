@@ -322,10 +322,17 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// The most worker threads `--jobs` may ask for.
+pub const MAX_JOBS: usize = 1024;
+
 /// `--jobs N`, else the default thread count.
 fn threads(jobs: Option<usize>) -> Result<usize> {
     match jobs {
         Some(0) => Err(Error::Usage("--jobs must be at least 1".into())),
+        Some(n) if n > MAX_JOBS => Err(Error::Usage(format!(
+            "--jobs {n}: at most {MAX_JOBS} worker threads (this machine has {} cores)",
+            run::default_threads()
+        ))),
         Some(n) => Ok(n),
         None => Ok(run::default_threads()),
     }

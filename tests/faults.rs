@@ -203,3 +203,76 @@ fn a_diverging_series_is_a_warning_and_the_manifest_says_how_it_was_measured() {
         "the report names the figures' spacing"
     );
 }
+
+/// Output into a closed pipe ends the program quietly (no panic, no
+/// backtrace), as `ls | head` does (issue #30, item 7). The pipe is made
+/// one page small, so the program is still writing when it closes.
+#[test]
+fn a_closed_pipe_ends_output_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::os::fd::{FromRawFd, OwnedFd};
+    use std::process::{Command as Process, Stdio};
+    let bin = assert_cmd::cargo::cargo_bin("vbi-study");
+    for args in [vec!["schema"], vec!["completions", "bash"]] {
+        let mut fds = [0; 2];
+        // SAFETY: a fresh pipe whose two descriptors we own from here on.
+        let (read, write) = unsafe {
+            // Close-on-exec, or the child would hold the read end open itself.
+            assert_eq!(libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC), 0);
+            libc::fcntl(fds[1], libc::F_SETPIPE_SZ, 4096);
+            (OwnedFd::from_raw_fd(fds[0]), OwnedFd::from_raw_fd(fds[1]))
+        };
+        let child = {
+            let mut cmd = Process::new(&bin);
+            cmd.args(&args)
+                .stdout(Stdio::from(write))
+                .stderr(Stdio::piped());
+            cmd.spawn().unwrap()
+        };
+        let mut first = String::new();
+        BufReader::new(std::fs::File::from(read))
+            .read_line(&mut first)
+            .unwrap();
+        // The reader is dropped here: the pipe closes with output pending.
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!first.is_empty(), "{args:?}");
+        assert!(
+            !err.contains("panicked") && !err.contains("Broken pipe"),
+            "{args:?}: {err}"
+        );
+        assert_ne!(out.status.code(), Some(101), "{args:?}");
+    }
+}
+
+/// `--jobs` is bounded, and `--out` naming a file is bad input (exit 2),
+/// before any work (issue #30, items 6 and 11).
+#[test]
+fn absurd_jobs_and_an_out_that_is_a_file_are_bad_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = data("mc-small.yaml");
+    let o = assert_cmd::Command::cargo_bin("vbi-study")
+        .unwrap()
+        .args(["run", "--jobs", "100000", "--out"])
+        .arg(tmp.path().join("out"))
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("at most 1024 worker threads"));
+    assert!(!tmp.path().join("out").exists(), "nothing written");
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    for out in [file.as_path(), std::path::Path::new("/dev/null")] {
+        let o = assert_cmd::Command::cargo_bin("vbi-study")
+            .unwrap()
+            .args(["run", "--out"])
+            .arg(out)
+            .arg(&study)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", out.display());
+        assert!(String::from_utf8_lossy(&o.stderr).contains("not a folder"));
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}

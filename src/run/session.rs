@@ -49,6 +49,13 @@ impl Session {
         for w in &warnings {
             eprintln!("warning: {w}");
         }
+        if out.exists() && !out.is_dir() {
+            return Err(Error::Usage(format!(
+                "--out {}: not a folder (a file or device by that name exists); name a folder, \
+                 new or earlier results",
+                out.display()
+            )));
+        }
         fs::create_dir_all(out)
             .map_err(|e| Error::io(format!("creating the output folder {}", out.display()), e))?;
         let (locks, store) = match role {
