@@ -9,7 +9,7 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
-use crate::plot::load::{pick, rows};
+use crate::plot::load::pick;
 use crate::plot::units::shown;
 use crate::plot::{self, Case, Filter};
 use crate::store::manifest::Manifest;
@@ -75,7 +75,7 @@ pub fn case_rows(case: &Case) -> Vec<Row> {
             };
             match case {
                 Case::Spectral(d) => {
-                    let r = rows(&d.moments, out);
+                    let r = d.moments.rows_of(out);
                     let t = pick(&d.moments, "t", &r);
                     let (mean, sd) = (pick(&d.moments, "mean", &r), pick(&d.moments, "sd", &r));
                     let (lo, up) = (pick(&d.moments, "lower", &r), pick(&d.moments, "upper", &r));
@@ -87,7 +87,7 @@ pub fn case_rows(case: &Case) -> Vec<Row> {
                     )
                 }
                 Case::History(d) => {
-                    let r = rows(&d.history, out);
+                    let r = d.history.rows_of(out);
                     let t = pick(&d.history, "t", &r);
                     let v = pick(&d.history, "value", &r);
                     let peak = arg_max(&t, v.iter().map(|x| x.abs()));
@@ -110,23 +110,7 @@ pub fn study_rows(study_dir: &Path, m: &Manifest, filter: &Filter) -> Result<Vec
 
 /// `summary.parquet` of a study's rows.
 pub fn table(study: &str, rows: &[Row]) -> Table {
-    let dict = |f: &dyn Fn(&Row) -> &str| {
-        let mut values: Vec<String> = Vec::new();
-        let keys = rows
-            .iter()
-            .map(|r| {
-                let v = f(r);
-                match values.iter().position(|x| x == v) {
-                    Some(i) => i as i32,
-                    None => {
-                        values.push(v.to_string());
-                        values.len() as i32 - 1
-                    }
-                }
-            })
-            .collect();
-        Column::Dictionary { keys, values }
-    };
+    let dict = |f: &dyn Fn(&Row) -> &str| Column::strings(rows.iter().map(f));
     let mut columns = vec![("case".to_string(), dict(&|r| r.case.as_str()))];
     // Swept keys as columns, in the first case's order, typed as in the
     // other result files (numbers Float64, booleans Boolean, else strings).
@@ -147,24 +131,7 @@ pub fn table(study: &str, rows: &[Row]) -> Table {
                     .map(|r| value(r).as_bool().unwrap_or_default())
                     .collect(),
             ),
-            _ => {
-                let text: Vec<String> = rows
-                    .iter()
-                    .map(|r| crate::study::format_value(&value(r)))
-                    .collect();
-                let mut values: Vec<String> = Vec::new();
-                let keys = text
-                    .iter()
-                    .map(|t| match values.iter().position(|v| v == t) {
-                        Some(i) => i as i32,
-                        None => {
-                            values.push(t.clone());
-                            values.len() as i32 - 1
-                        }
-                    })
-                    .collect();
-                Column::Dictionary { keys, values }
-            }
+            _ => Column::strings(rows.iter().map(|r| crate::study::format_value(&value(r)))),
         };
         columns.push((key.clone(), col));
     }

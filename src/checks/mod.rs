@@ -196,10 +196,6 @@ pub fn requested(doc: &StudyDoc) -> Vec<(Kind, f64, Vec<usize>)> {
     v
 }
 
-fn rows_of(t: &ReadTable, output: &str) -> Vec<usize> {
-    t.rows_of(output)
-}
-
 fn col<'a>(t: &'a ReadTable, name: &str, path: &Path) -> Result<&'a [f64]> {
     t.floats
         .get(name)
@@ -291,7 +287,7 @@ fn output_states(
     name: &str,
     scale: f64,
 ) -> Result<(Vec<f64>, Vec<State>)> {
-    let rows = rows_of(moments, name);
+    let rows = moments.rows_of(name);
     let column = |c: &str| -> Result<Vec<f64>> {
         let values = col(moments, c, mp)?;
         Ok(rows.iter().map(|&i| values[i]).collect())
@@ -377,7 +373,7 @@ fn peak_checks(
             let (mut mc_p, mut mc_i, mut mc_n) = (None, None, None);
             if let Some(pk) = &peaks {
                 let pp = &peaks_path;
-                let r = rows_of(pk, name);
+                let r = pk.rows_of(name);
                 let (mx, mn) = (col(pk, "max", pp)?, col(pk, "min", pp)?);
                 let hits = r
                     .iter()
@@ -430,23 +426,7 @@ pub fn table(
     for (k, v) in sweep {
         columns.push((k.clone(), parquet::sweep_column(v, n)));
     }
-    let dict = |f: &dyn Fn(&CheckRow) -> String| {
-        let mut values: Vec<String> = Vec::new();
-        let keys = rows
-            .iter()
-            .map(|r| {
-                let s = f(r);
-                match values.iter().position(|v| *v == s) {
-                    Some(i) => i as i32,
-                    None => {
-                        values.push(s);
-                        values.len() as i32 - 1
-                    }
-                }
-            })
-            .collect();
-        Column::Dictionary { keys, values }
-    };
+    let dict = |f: &dyn Fn(&CheckRow) -> String| Column::strings(rows.iter().map(f));
     let float = |f: &dyn Fn(&CheckRow) -> f64| Column::Float64(rows.iter().map(f).collect());
     columns.extend([
         ("check".to_string(), dict(&|r| r.check.name().to_string())),

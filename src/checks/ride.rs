@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use super::{CheckRow, Kind, col, rows_of};
+use super::{CheckRow, Kind, col};
 use crate::comfort::index::{
     band_powers, en12299_rating, en12299_vertical, sperling_rating, sperling_wz, third_octave_bands,
 };
@@ -23,7 +23,7 @@ struct Epsd {
 }
 
 fn read_epsd(table: &ReadTable, path: &Path, output: &str, freqs: &FrequencyGrid) -> Result<Epsd> {
-    let rows = rows_of(table, output);
+    let rows = table.rows_of(output);
     let (t, f, s) = (
         col(table, "t", path)?,
         col(table, "f_hz", path)?,
@@ -74,7 +74,7 @@ pub fn evaluate(
     let mut rows = Vec::new();
     for &name in outputs {
         let e = read_epsd(&epsd_table, &ep, name, freqs)?;
-        let r = rows_of(moments, name);
+        let r = moments.rows_of(name);
         let (t_all, m_all) = (col(moments, "t", &mp)?, col(moments, "mean", &mp)?);
         let t: Vec<f64> = r.iter().map(|&i| t_all[i]).collect();
         let mean: Vec<f64> = r.iter().map(|&i| m_all[i]).collect();

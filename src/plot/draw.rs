@@ -378,6 +378,7 @@ fn legend_corner(
 }
 
 /// A time–frequency map of `log10 S`, with a colour bar.
+#[derive(Clone)]
 pub struct HeatMap {
     pub title: String,
     pub t: Vec<f64>,

@@ -6,7 +6,7 @@ use plotters::style::RGBColor;
 use std::collections::HashMap;
 
 use super::draw::{self, Band, HeatMap, Line, LineChart};
-use super::load::{Case, CaseData, CaseHead, HistoryData, pick, rows};
+use super::load::{Case, CaseData, CaseHead, HistoryData, pick};
 use super::units::{Shown, case_label, key_unit, output_title, shown};
 use super::{Figure, Options};
 
@@ -71,7 +71,7 @@ pub fn case_figures(d: &CaseData, opts: &Options) -> Vec<(String, Figure)> {
     let k = kappa_text(d.kappa);
     for out in &h.outputs {
         let u = h.unit(out);
-        let r = rows(&d.moments, out);
+        let r = d.moments.rows_of(out);
         let t = pick(&d.moments, "t", &r);
         let mean = pick(&d.moments, "mean", &r);
         let sd = pick(&d.moments, "sd", &r);
@@ -80,7 +80,7 @@ pub fn case_figures(d: &CaseData, opts: &Options) -> Vec<(String, Figure)> {
         // μ(t) and bounds, MC mean ± sd and sample paths.
         let mut lines = Vec::new();
         if let Some(p) = &d.paths {
-            let pr = rows(p, out);
+            let pr = p.rows_of(out);
             let samples = pick(p, "sample", &pr);
             let (pt, pv) = (pick(p, "t", &pr), pick(p, "value", &pr));
             let mut ids: Vec<f64> = samples.clone();
@@ -106,7 +106,7 @@ pub fn case_figures(d: &CaseData, opts: &Options) -> Vec<(String, Figure)> {
         ));
         let mut mc_sd = None;
         if let Some(mc) = &d.mc {
-            let mr = rows(mc, out);
+            let mr = mc.rows_of(out);
             let (mt, mm, ms) = (
                 pick(mc, "t", &mr),
                 pick(mc, "mean", &mr),
@@ -180,7 +180,7 @@ pub fn case_figures(d: &CaseData, opts: &Options) -> Vec<(String, Figure)> {
 
 /// The EPSD map of `out` and its slices at chosen times.
 fn epsd_figures(d: &CaseData, out: &str, u: &Shown, opts: &Options) -> Vec<(String, Figure)> {
-    let er = rows(&d.epsd, out);
+    let er = d.epsd.rows_of(out);
     let (et, ef, es) = (
         pick(&d.epsd, "t", &er),
         pick(&d.epsd, "f_hz", &er),
@@ -286,7 +286,7 @@ pub fn history_figures(d: &HistoryData) -> Vec<(String, Figure)> {
     let mut figs = Vec::new();
     for out in &h.outputs {
         let u = h.unit(out);
-        let r = rows(&d.history, out);
+        let r = d.history.rows_of(out);
         let pts = scaled(
             &pick(&d.history, "t", &r),
             &pick(&d.history, "value", &r),

@@ -199,11 +199,6 @@ pub fn load_case(study_dir: &Path, m: &Manifest, c: &CaseInfo) -> Result<Case> {
     }))
 }
 
-/// Rows of `output` in a table.
-pub fn rows(t: &ReadTable, output: &str) -> Vec<usize> {
-    t.rows_of(output)
-}
-
 /// Column `col` at rows `idx` (empty when the column is absent).
 pub fn pick(t: &ReadTable, col: &str, idx: &[usize]) -> Vec<f64> {
     match t.floats.get(col) {

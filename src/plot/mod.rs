@@ -113,7 +113,7 @@ pub fn svg(fig: &Figure, what: &str) -> Result<String> {
         let root = SVGBackend::with_string(&mut s, SIZE).into_drawing_area();
         match fig {
             Figure::Heat(h) => {
-                let coarse = figures::downsample(clone_map(h), SVG_CELLS, SVG_CELLS);
+                let coarse = figures::downsample(h.clone(), SVG_CELLS, SVG_CELLS);
                 draw::heat_map(&root, &coarse)
             }
             other => other.render_on(root),
@@ -121,17 +121,6 @@ pub fn svg(fig: &Figure, what: &str) -> Result<String> {
         .map_err(|e| plot_error(what, e))?;
     }
     Ok(s)
-}
-
-fn clone_map(h: &HeatMap) -> HeatMap {
-    HeatMap {
-        title: h.title.clone(),
-        t: h.t.clone(),
-        f: h.f.clone(),
-        s: h.s.clone(),
-        unit: h.unit.clone(),
-        decades: h.decades,
-    }
 }
 
 /// What `plot` draws.

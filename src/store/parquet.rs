@@ -45,6 +45,26 @@ impl Column {
         }
     }
 
+    /// A string column from one value per row, each distinct value stored
+    /// once, in order of first appearance.
+    pub fn strings<S: AsRef<str>>(rows: impl IntoIterator<Item = S>) -> Self {
+        let mut values: Vec<String> = Vec::new();
+        let keys = rows
+            .into_iter()
+            .map(|s| {
+                let s = s.as_ref();
+                match values.iter().position(|v| v == s) {
+                    Some(i) => i as i32,
+                    None => {
+                        values.push(s.to_string());
+                        values.len() as i32 - 1
+                    }
+                }
+            })
+            .collect();
+        Column::Dictionary { keys, values }
+    }
+
     fn len(&self) -> usize {
         match self {
             Column::Dictionary { keys, .. } => keys.len(),
